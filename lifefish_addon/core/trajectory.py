@@ -1,0 +1,121 @@
+"""The output of a simulation: sampled arrays, a decision log, and npz I/O."""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+
+class TrajectoryFileError(ValueError):
+    """An npz file is missing, unreadable, or not a LifeFish trajectory."""
+
+
+@dataclass
+class Trajectory:
+    """What a simulation produced, sampled at ``fps``.
+
+    N fish, T output samples, M food particles, K module decisions.
+    Positions are metres in a Z-up world; quaternions are (w, x, y, z) and
+    rotate the body frame (forward +X, left +Y, up +Z) into the world.
+    """
+
+    time: np.ndarray
+    """(T,) seconds from the start."""
+    position: np.ndarray
+    """(N, T, 3) metres, world."""
+    quaternion: np.ndarray
+    """(N, T, 4) w, x, y, z; sign-continuous from sample to sample."""
+    velocity: np.ndarray
+    """(N, T, 3) metres per second, world."""
+    fin_phase: np.ndarray
+    """(N, T) radians, the caudal-fin phase alpha_F of eq. 17."""
+    fin_angle: np.ndarray
+    """(N, T) radians, the caudal-fin angle theta_F of eq. 18."""
+    module: np.ndarray
+    """(N, T) int, the motion module active at each sample (0-3)."""
+    swimming_mode: np.ndarray
+    """(N, T) int, 0 free swimming, 1 target-oriented swimming."""
+    body_length: np.ndarray
+    """(N,) metres."""
+    fish_seed: np.ndarray
+    """(N,) the seed of each fish's own random stream."""
+    fps: float
+    """Samples per second."""
+    seed: int
+    """The seed the run was started from (see :func:`fish_seeds`)."""
+    time_step_s: float
+    """The internal integration step, seconds."""
+    tank_center: np.ndarray
+    """(3,) metres."""
+    tank_size: np.ndarray
+    """(3,) metres."""
+    decision_fish: np.ndarray
+    """(K,) which fish made each module decision."""
+    decision_time: np.ndarray
+    """(K,) seconds, when the decision was made."""
+    decision_from: np.ndarray
+    """(K,) the module before the decision (-1 for the first one)."""
+    decision_to: np.ndarray
+    """(K,) the module chosen."""
+    decision_mode: np.ndarray
+    """(K,) the swimming mode whose matrix was used."""
+    food_position: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    """(M, 3) metres."""
+    food_eaten_time: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    """(M,) seconds when eaten, NaN if never."""
+    food_eaten_by: np.ndarray = field(
+        default_factory=lambda: np.zeros(0, dtype=np.int64))
+    """(M,) index of the fish that ate it, -1 if none."""
+    constraint_hits: np.ndarray = field(
+        default_factory=lambda: np.zeros(0, dtype=np.int64))
+    """(N,) how often the last-resort wall constraint had to act."""
+
+    @property
+    def fish_count(self) -> int:
+        return int(self.position.shape[0])
+
+    @property
+    def sample_count(self) -> int:
+        return int(self.time.shape[0])
+
+    @property
+    def speed(self) -> np.ndarray:
+        """(N, T) metres per second."""
+        return np.linalg.norm(self.velocity, axis=-1)
+
+    def save_npz(self, path: str | os.PathLike) -> None:
+        """Write every field to a compressed npz file."""
+        arrays = {item.name: np.asarray(getattr(self, item.name))
+                  for item in dataclasses.fields(self)}
+        target = Path(path)
+        temporary = target.with_name(target.name + ".partial.npz")
+        np.savez_compressed(temporary, **arrays)
+        os.replace(temporary, target)
+
+    @classmethod
+    def load_npz(cls, path: str | os.PathLike) -> "Trajectory":
+        """Read a file written by :meth:`save_npz`."""
+        source = Path(path)
+        if not source.is_file():
+            raise TrajectoryFileError(f"{source}: no such file")
+        try:
+            with np.load(source, allow_pickle=False) as data:
+                contents = {name: data[name] for name in data.files}
+        except (OSError, ValueError) as error:
+            raise TrajectoryFileError(
+                f"{source}: not a readable npz file ({error})") from None
+        names = [item.name for item in dataclasses.fields(cls)]
+        missing = [name for name in names if name not in contents]
+        if missing:
+            raise TrajectoryFileError(
+                f"{source}: not a LifeFish trajectory, missing "
+                f"{', '.join(missing)}")
+        values = {name: contents[name] for name in names}
+        values["fps"] = float(values["fps"])
+        values["seed"] = int(values["seed"])
+        values["time_step_s"] = float(values["time_step_s"])
+        return cls(**values)
