@@ -1,0 +1,68 @@
+"""The report: metrics.json equals the analysis; the plots are real PNGs;
+a missing matplotlib and bad output folders give one clear error."""
+
+import json
+import sys
+
+import numpy as np
+import pytest
+
+from lifefish_addon.core.analysis import analyze
+from lifefish_addon.report import PLOT_NAMES, ReportError, write_report
+from test_analysis import make_trajectory
+
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+def _trajectory(fish=3, samples=721):
+    rng = np.random.default_rng(11)
+    speed = 0.05 * (2 + np.abs(np.cumsum(rng.normal(0, 0.05, (fish, samples)),
+                                         axis=1)))
+    yaw = np.cumsum(rng.normal(0, 0.05, (fish, samples)), axis=1)
+    module = np.repeat(rng.integers(0, 4, (fish, samples // 12 + 1)), 12,
+                       axis=1)[:, :samples]
+    traj = make_trajectory(speed, yaw, module)
+    traj.position = 0.2 * traj.position       # keep the paths in the tank
+    return traj
+
+
+def test_report_writes_metrics_and_every_plot(tmp_path):
+    pytest.importorskip("matplotlib")
+    traj = _trajectory()
+    written = write_report(traj, tmp_path / "report")
+    names = [path.name for path in written]
+    assert names == ["metrics.json", *PLOT_NAMES]
+    metrics = json.loads((tmp_path / "report" / "metrics.json").read_text())
+    assert metrics == analyze(traj)
+    for path in written[1:]:
+        data = path.read_bytes()
+        assert data[:8] == PNG_SIGNATURE
+        assert len(data) > 10_000              # a drawn figure, not a blank
+    assert sorted(p.name for p in (tmp_path / "report").iterdir()) == sorted(
+        names)
+
+
+def test_report_without_matplotlib_writes_metrics_then_says_how(
+        tmp_path, monkeypatch):
+    for module in ("matplotlib", "matplotlib.figure",
+                   "matplotlib.backends.backend_agg"):
+        monkeypatch.setitem(sys.modules, module, None)
+    with pytest.raises(ReportError) as error:
+        write_report(_trajectory(), tmp_path)
+    assert str(error.value) == ("matplotlib is not installed; pip install "
+                                "matplotlib to write plots")
+    assert [p.name for p in tmp_path.iterdir()] == ["metrics.json"]
+
+
+def test_report_refuses_a_file_as_output_folder(tmp_path):
+    target = tmp_path / "taken"
+    target.write_text("keep me")
+    with pytest.raises(ReportError, match="is not a directory"):
+        write_report(_trajectory(), target)
+    assert target.read_text() == "keep me"
+
+
+def test_report_of_a_trajectory_too_short_writes_nothing(tmp_path):
+    with pytest.raises(ReportError, match="at least 3 samples"):
+        write_report(_trajectory(samples=2), tmp_path / "report")
+    assert not (tmp_path / "report").exists()
