@@ -1,0 +1,497 @@
+"""The LifeFish command line: one interface, two entry points.
+
+``python -m lifefish_addon ARGS`` (``__main__.py``) and real Blender's
+``blender -b -c lifefish ARGS`` (registered by the add-on) both call
+:func:`main` with the argument list and get an exit code back.
+
+``simulate``, ``analyze``, ``presets`` and ``report`` need numpy only (the
+report's plots need matplotlib); ``bake`` and ``demo`` need Blender (bpy),
+which is imported only inside them.
+
+Every command writes its outputs through a temporary file or folder beside
+the target and renames it into place at the end, so an error leaves nothing
+behind and never touches the input. Errors print one line on stderr,
+``lifefish: error: ...``, and exit with 1 (2 for a bad command line).
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import os
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Iterator, Sequence
+
+import numpy as np
+
+from .core import presets
+from .core.analysis import AnalysisError, analyze
+from .core.parameters import ParameterError
+from .core.random_streams import fish_seeds
+from .core.simulation import simulate
+from .core.tank import Tank
+from .core.trajectory import Trajectory, TrajectoryFileError
+
+PROG = "lifefish"
+
+TRAJECTORY_SUFFIX = ".lifefish.npz"
+"""``bake`` and ``demo`` save the baked trajectory beside the .blend, as
+``<name>.lifefish.npz``; ``report`` on a .blend reads it from there."""
+
+DEMO_FPS = 24
+"""Frame rate of the demo scene and its preview video."""
+
+FOOD_MARGIN_FRACTION = 0.1
+"""``simulate --food``: particles are placed this fraction of the tank's size
+away from every wall."""
+
+
+class CliError(Exception):
+    """A problem the user can fix; the message is printed as one line."""
+
+
+class UsageError(CliError):
+    """A bad command line (exit code 2)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that raises instead of printing usage and exiting, so every
+    error ends as a single ``lifefish: error:`` line."""
+
+    def error(self, message: str):
+        command = self.prog.removeprefix(PROG).strip()
+        raise UsageError(f"{command}: {message}" if command else message)
+
+
+# --- helpers ---------------------------------------------------------------
+
+def _say(message: str) -> None:
+    print(f"{PROG}: {message}", flush=True)
+
+
+def trajectory_path_for(blend_path: str | os.PathLike) -> Path:
+    """Where the trajectory of a baked .blend lives: ``NAME.lifefish.npz``."""
+    path = Path(blend_path)
+    return path.with_name(path.stem + TRAJECTORY_SUFFIX)
+
+
+def _existing_file(path: str, suffixes: tuple[str, ...], what: str) -> Path:
+    file = Path(path)
+    if not file.exists():
+        raise CliError(f"{file}: no such file")
+    if not file.is_file():
+        raise CliError(f"{file}: not a file")
+    if file.suffix.lower() not in suffixes:
+        raise CliError(f"{file}: not {what} (expected {' or '.join(suffixes)})")
+    return file
+
+
+@contextlib.contextmanager
+def _staging_dir(target_dir: Path) -> Iterator[Path]:
+    """A temporary folder beside ``target_dir``; removed afterwards, whatever happens."""
+    parent = target_dir.resolve().parent
+    if not parent.is_dir():
+        raise CliError(f"{parent}: no such folder (the parent of --output)")
+    staging = Path(tempfile.mkdtemp(prefix=f".{target_dir.name}.", suffix=".partial",
+                                    dir=parent))
+    try:
+        yield staging
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+
+
+def _publish(staging: Path, target_dir: Path) -> list[Path]:
+    """Move every file of ``staging`` into ``target_dir`` (created if needed)."""
+    target_dir.mkdir(parents=True, exist_ok=True)
+    published = []
+    for file in sorted(staging.iterdir()):
+        destination = target_dir / file.name
+        os.replace(file, destination)
+        published.append(destination)
+    return published
+
+
+def _positive(kind):
+    def parse(text: str):
+        value = kind(text)
+        if not value > 0:
+            raise argparse.ArgumentTypeError(f"must be positive, got {text}")
+        return value
+    parse.__name__ = kind.__name__
+    return parse
+
+
+def _non_negative_int(text: str) -> int:
+    value = int(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be 0 or more, got {text}")
+    return value
+
+
+# --- simulate / analyze (numpy only) --------------------------------------
+
+def food_positions(tank: Tank, count: int, seed: int) -> np.ndarray:
+    """``count`` food particles, uniform in the tank away from its walls,
+    (count, 3) metres; the same seed always gives the same particles."""
+    generator = np.random.default_rng([seed, count])
+    margin = FOOD_MARGIN_FRACTION * np.asarray(tank.size_m, float)
+    low, high = tank.minimum_m + margin, tank.maximum_m - margin
+    return generator.uniform(low, high, size=(count, 3))
+
+
+def _run_simulate(args) -> int:
+    output = Path(args.output)
+    if output.is_dir():
+        raise CliError(f"{output}: is a folder; --output names the .npz file to write")
+    fish = [presets.load_preset(args.preset)] * args.fish
+    tank = Tank(center_m=(0.0, 0.0, 0.0), size_m=tuple(args.tank_size))
+    tank.validate()
+    food = food_positions(tank, args.food, args.seed) if args.food else None
+    traj = simulate(fish, fish_seeds(args.seed, args.fish), tank,
+                    args.seconds, args.fps, food_positions_m=food,
+                    time_step_s=args.time_step, seed=args.seed)
+    output.parent.mkdir(parents=True, exist_ok=True)
+    traj.save_npz(output)
+    _say(f"simulated {args.fish} fish for {args.seconds:g} s at {args.fps:g} fps "
+         f"({traj.sample_count} samples) -> {output}")
+    return 0
+
+
+def _run_analyze(args) -> int:
+    traj = Trajectory.load_npz(_existing_file(args.trajectory, (".npz",), "a trajectory"))
+    print(json.dumps(analyze(traj), indent=2, allow_nan=False))
+    return 0
+
+
+# --- presets (numpy only) --------------------------------------------------
+
+def _run_presets_list(args) -> int:
+    infos = presets.list_presets()
+    width = max((len(info.name) for info in infos), default=0)
+    for info in infos:
+        parent = f" (refines {info.parent})" if info.parent else ""
+        print(f"{info.name:<{width}}  {info.description}{parent}".rstrip())
+    return 0
+
+
+def _run_presets_show(args) -> int:
+    if args.json:
+        print(json.dumps(presets.resolve_preset_values(args.name), indent=2))
+    else:
+        params = presets.load_preset(args.name)
+        print(presets.preset_to_toml(params, description=f"{args.name}, fully resolved"),
+              end="")
+    return 0
+
+
+def _run_presets_validate(args) -> int:
+    problems = []
+    for file in args.files:
+        if not Path(file).is_file():
+            problems.append(f"{file}: no such file")
+            continue
+        problems += presets.validate_preset_file(file)
+    for problem in problems:
+        print(f"{PROG}: error: {problem}", file=sys.stderr)
+    if problems:
+        return 1
+    _say(f"{len(args.files)} preset file(s) valid")
+    return 0
+
+
+# --- report ----------------------------------------------------------------
+
+def _load_trajectory_for(source: str) -> Trajectory:
+    file = _existing_file(source, (".npz", ".blend"), "a trajectory or a .blend")
+    if file.suffix.lower() == ".blend":
+        npz = trajectory_path_for(file)
+        if not npz.is_file():
+            raise CliError(
+                f"{file}: no trajectory beside it ({npz.name} is missing); "
+                f"bake it with `lifefish bake`, which writes one")
+        return Trajectory.load_npz(npz)
+    return Trajectory.load_npz(file)
+
+
+def _write_report_into(traj: Trajectory, staging: Path) -> list[Path]:
+    from . import report
+    try:
+        return report.write_report(traj, staging)
+    except report.ReportError as error:
+        raise CliError(f"report: {error}") from None
+
+
+def _run_report(args) -> int:
+    traj = _load_trajectory_for(args.source)
+    target = Path(args.output)
+    if target.exists() and not target.is_dir():
+        raise CliError(f"{target}: exists and is not a folder")
+    with _staging_dir(target) as staging:
+        _write_report_into(traj, staging)
+        written = _publish(staging, target)
+    _say(f"report: {', '.join(path.name for path in written)} in {target}")
+    return 0
+
+
+# --- Blender commands (bpy imported lazily) --------------------------------
+
+def _import_bpy():
+    try:
+        import bpy
+    except ImportError:
+        raise CliError(
+            "this command needs Blender: run `blender -b -c lifefish ...`, or use a "
+            "Python with the bpy module (scripts/setup makes .venvs/bpy-5.0.1)") from None
+    return bpy
+
+
+@contextlib.contextmanager
+def _addon_registered(bpy) -> Iterator[None]:
+    """The add-on's classes registered for the duration of a command.
+
+    Inside Blender the enabled extension has registered them already; with the
+    bpy module (``python -m lifefish_addon``) this registers them and
+    unregisters them afterwards, leaving the process as it was.
+    """
+    if hasattr(bpy.types, "LIFEFISH_OT_bake"):
+        yield
+        return
+    from . import register, unregister
+    register()
+    try:
+        yield
+    finally:
+        unregister()
+
+
+def _progress_printer(label: str):
+    """A ``progress(fraction)`` callback printing a line at every 10 %."""
+    state = {"next": 0.0, "start": time.monotonic()}
+
+    def progress(fraction: float) -> None:
+        if fraction >= state["next"] - 1e-9:
+            elapsed = time.monotonic() - state["start"]
+            _say(f"{label} {100.0 * fraction:5.1f} %  ({elapsed:.1f} s)")
+            state["next"] = (int(fraction * 10 + 1e-9) + 1) / 10.0
+    return progress
+
+
+def _selected_objects(bpy, args, blend: Path):
+    """The objects --collection or --objects names, or None for the file's own settings."""
+    if args.collection is not None:
+        collection = bpy.data.collections.get(args.collection)
+        if collection is None:
+            known = ", ".join(sorted(c.name for c in bpy.data.collections)) or "none"
+            raise CliError(f"{blend}: no collection named {args.collection!r} "
+                           f"(collections: {known})")
+        objects = list(collection.all_objects)
+        if not objects:
+            raise CliError(f"{blend}: collection {args.collection!r} holds no objects")
+        return objects
+    if args.objects is not None:
+        names = [name.strip() for name in args.objects.split(",") if name.strip()]
+        if not names:
+            raise CliError("--objects: no object names given")
+        missing = [name for name in names if bpy.data.objects.get(name) is None]
+        if missing:
+            raise CliError(f"{blend}: no object named {', '.join(map(repr, missing))}")
+        return [bpy.data.objects[name] for name in names]
+    return None
+
+
+def _open_blend(bpy, blend: Path) -> None:
+    try:
+        bpy.ops.wm.open_mainfile(filepath=str(blend.resolve()), load_ui=False)
+    except RuntimeError as error:
+        raise CliError(f"{blend}: cannot open ({_one_line(error)})") from None
+
+
+def _save_blend_copy(bpy, target: Path) -> None:
+    """Save the open file as a copy at ``target`` (the open file stays the input)."""
+    try:
+        bpy.ops.wm.save_as_mainfile(filepath=str(target), copy=True, compress=True)
+    except RuntimeError as error:
+        raise CliError(f"{target}: cannot save ({_one_line(error)})") from None
+    if not target.is_file():
+        raise CliError(f"{target}: Blender did not write the file")
+
+
+def _bake_scene(bpy, scene, objects, preset, seed, frames, label: str):
+    """Build the bake job from the scene and bake it; returns the trajectory."""
+    from .blender import bake as bake_module
+    from .blender import jobs
+    job, notes = jobs.job_from_scene(scene, objects=objects, preset=preset,
+                                     seed=seed, frames=frames)
+    for note in notes:
+        _say(note)
+    return bake_module.bake(job, progress=_progress_printer(label))
+
+
+def _run_bake(args) -> int:
+    blend = _existing_file(args.file, (".blend",), "a .blend file")
+    if args.in_place == (args.output is not None):
+        raise UsageError(f"{PROG} bake: give exactly one of --output OUT.blend and --in-place")
+    target = blend if args.in_place else Path(args.output)
+    if not args.in_place:
+        if target.suffix.lower() != ".blend":
+            raise CliError(f"{target}: --output must name a .blend file")
+        if target.resolve() == blend.resolve():
+            raise CliError(f"{target}: is the input file; use --in-place to overwrite it")
+        if target.is_dir():
+            raise CliError(f"{target}: is a folder; --output names the .blend to write")
+    if args.frames is not None and args.frames[0] > args.frames[1]:
+        raise CliError(f"--frames: start {args.frames[0]} is after end {args.frames[1]}")
+    bpy = _import_bpy()
+    _open_blend(bpy, blend)
+    with _addon_registered(bpy):
+        scene = bpy.context.scene
+        objects = _selected_objects(bpy, args, blend)
+        started = time.monotonic()
+        traj = _bake_scene(bpy, scene, objects, args.preset, args.seed,
+                           tuple(args.frames) if args.frames else None, "baking")
+        _say(f"baked {traj.fish_count} fish, {traj.sample_count} frames "
+             f"in {time.monotonic() - started:.1f} s")
+        with _staging_dir(target) as staging:
+            _save_blend_copy(bpy, staging / target.name)
+            traj.save_npz(staging / trajectory_path_for(target).name)
+            _publish(staging, target.parent)
+    _say(f"saved {target} and {trajectory_path_for(target).name}")
+    return 0
+
+
+def _run_demo(args) -> int:
+    target = Path(args.output)
+    if target.exists() and not target.is_dir():
+        raise CliError(f"{target}: exists and is not a folder")
+    if args.preset is not None:
+        presets.load_preset(args.preset)
+    bpy = _import_bpy()
+    from .blender import demo_rig, preview
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    with _addon_registered(bpy), _staging_dir(target) as staging:
+        scene = bpy.context.scene
+        scene.render.fps, scene.render.fps_base = DEMO_FPS, 1.0
+        scene.frame_start = 1
+        scene.frame_end = 1 + round(args.seconds * DEMO_FPS)
+        demo_rig.build_aquarium(scene, args.fish, args.preset, args.seed)
+        _say(f"built the aquarium: {args.fish} fish, frames "
+             f"{scene.frame_start}-{scene.frame_end} at {DEMO_FPS} fps")
+        traj = _bake_scene(bpy, scene, None, None, None, None, "baking")
+        _save_blend_copy(bpy, staging / "demo.blend")
+        traj.save_npz(staging / ("demo" + TRAJECTORY_SUFFIX))
+        _say("rendering the preview video (Workbench)")
+        started = time.monotonic()
+        preview.render_preview(scene, staging / "demo.mp4")
+        _say(f"rendered in {time.monotonic() - started:.1f} s")
+        _write_report_into(traj, staging)
+        written = _publish(staging, target)
+    _say(f"demo: {', '.join(path.name for path in written)} in {target}")
+    return 0
+
+
+# --- the parser --------------------------------------------------------------
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog=PROG, description=(
+        "LifeFish: life-like fish animation from the two-stage stochastic model "
+        "(Nakadai, Satoi, Hoshino)."))
+    commands = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+
+    sim = commands.add_parser("simulate", help="simulate fish, write a trajectory .npz (numpy only)")
+    sim.add_argument("--preset", default="P3", help="preset name or .toml path (default P3)")
+    sim.add_argument("--fish", type=_positive(int), default=10, help="number of fish (default 10)")
+    sim.add_argument("--seconds", type=_positive(float), default=60.0,
+                     help="simulated duration, s (default 60)")
+    sim.add_argument("--fps", type=_positive(float), default=24.0,
+                     help="output samples per second (default 24)")
+    sim.add_argument("--seed", type=_non_negative_int, default=0, help="run seed (default 0)")
+    sim.add_argument("--tank-size", type=_positive(float), nargs=3, metavar=("X", "Y", "Z"),
+                     default=list(Tank().size_m),
+                     help="tank size in metres, centred on the origin (default %(default)s)")
+    sim.add_argument("--food", type=_non_negative_int, default=0,
+                     help="food particles placed at random in the tank (default 0)")
+    sim.add_argument("--time-step", type=_positive(float), default=1.0 / 240.0,
+                     help="internal integration step, s (default 1/240)")
+    sim.add_argument("--output", required=True, help="the .npz file to write")
+    sim.set_defaults(run=_run_simulate)
+
+    ana = commands.add_parser("analyze", help="print the analysis of a trajectory as JSON")
+    ana.add_argument("trajectory", help="a .npz written by simulate, bake or demo")
+    ana.set_defaults(run=_run_analyze)
+
+    pre = commands.add_parser("presets", help="list, show and validate presets")
+    pre_commands = pre.add_subparsers(dest="presets_command", metavar="ACTION", required=True)
+    pre_list = pre_commands.add_parser("list", help="the shipped presets")
+    pre_list.set_defaults(run=_run_presets_list)
+    pre_show = pre_commands.add_parser("show", help="every parameter of a preset, resolved")
+    pre_show.add_argument("name", help="preset name or .toml path")
+    pre_show.add_argument("--json", action="store_true", help="print JSON instead of TOML")
+    pre_show.set_defaults(run=_run_presets_show)
+    pre_validate = pre_commands.add_parser("validate", help="check preset files")
+    pre_validate.add_argument("files", nargs="+", metavar="FILE")
+    pre_validate.set_defaults(run=_run_presets_validate)
+
+    bake = commands.add_parser("bake", help="bake the fish of a .blend (needs Blender)")
+    bake.add_argument("file", help="the .blend to bake (never changed without --in-place)")
+    which = bake.add_mutually_exclusive_group()
+    which.add_argument("--collection", metavar="NAME", help="bake the objects of this collection")
+    which.add_argument("--objects", metavar="A,B", help="bake these objects (comma separated)")
+    bake.add_argument("--preset", metavar="NAME|PATH", help="preset for every fish baked")
+    bake.add_argument("--frames", type=int, nargs=2, metavar=("START", "END"),
+                      help="frame range (default: the scene's)")
+    bake.add_argument("--seed", type=_non_negative_int, help="run seed (default: the file's)")
+    bake.add_argument("--output", metavar="OUT.blend", help="where to save the baked file")
+    bake.add_argument("--in-place", action="store_true", help="overwrite the input file")
+    bake.set_defaults(run=_run_bake)
+
+    demo = commands.add_parser("demo", help="build, bake and render the demo aquarium (needs Blender)")
+    demo.add_argument("--output", required=True, metavar="DIR", help="folder for the results")
+    demo.add_argument("--fish", type=_positive(int), default=10, help="number of fish (default 10)")
+    demo.add_argument("--seconds", type=_positive(float), default=20.0,
+                      help="duration, s (default 20)")
+    demo.add_argument("--preset", metavar="NAME|PATH", help="preset for every fish")
+    demo.add_argument("--seed", type=_non_negative_int, default=0, help="run seed (default 0)")
+    demo.set_defaults(run=_run_demo)
+
+    rep = commands.add_parser("report", help="plots and metrics.json of a trajectory")
+    rep.add_argument("source", metavar="FILE.blend|TRAJ.npz",
+                     help="a trajectory, or a .blend baked by bake/demo (reads NAME.lifefish.npz)")
+    rep.add_argument("--output", required=True, metavar="DIR", help="folder for the report")
+    rep.set_defaults(run=_run_report)
+    return parser
+
+
+def _one_line(error: BaseException) -> str:
+    return " ".join(str(error).split()) or type(error).__name__
+
+
+EXPECTED_ERRORS = (CliError, ParameterError, presets.PresetError, TrajectoryFileError,
+                   AnalysisError)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run one command; returns the exit code (0 success, 1 error, 2 bad usage)."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(list(sys.argv[1:] if argv is None else argv))
+        return args.run(args)
+    except UsageError as error:
+        print(f"{PROG}: error: {_one_line(error)} (see {PROG} --help)", file=sys.stderr)
+        return 2
+    except EXPECTED_ERRORS as error:
+        print(f"{PROG}: error: {_one_line(error)}", file=sys.stderr)
+        return 1
+    except SystemExit as exit_request:
+        return exit_request.code if isinstance(exit_request.code, int) else 0
+    except BrokenPipeError:
+        # The reader of stdout went away (`... | head`): not an error of ours.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
+    except KeyboardInterrupt:
+        print(f"{PROG}: error: interrupted", file=sys.stderr)
+        return 130
