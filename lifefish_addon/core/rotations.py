@@ -1,0 +1,259 @@
+"""Rotations as numpy arrays: quaternions, matrices, Euler angles, rig axes.
+
+Quaternions are (w, x, y, z) in the last axis, shape (..., 4); matrices are
+(..., 3, 3) and act on column vectors. Every function is vectorised over the
+leading axes. Functions that work "along time" take the time axis to be the
+one just before the components: (..., T, 4) or (..., T, 3).
+
+Euler angles follow Blender's convention exactly: the order 'XYZ' applies X
+first, then Y, then Z, so the matrix is Rz @ Ry @ Rx; the angles are always
+stored as (x, y, z) whatever the order.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+EULER_ORDERS = ("XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX")
+"""Blender's six Euler rotation orders."""
+
+AXES = ("X", "-X", "Y", "-Y", "Z", "-Z")
+"""Signed axis names accepted by :func:`axis_vector` and :func:`axis_basis`."""
+
+_AXIS_INDEX = {"X": 0, "Y": 1, "Z": 2}
+_GIMBAL_EPSILON = 16 * np.finfo(np.float32).eps
+
+
+def quaternion_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The Hamilton product a * b (apply b first, then a), shape (..., 4)."""
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    aw, ax, ay, az = np.moveaxis(a, -1, 0)
+    bw, bx, by, bz = np.moveaxis(b, -1, 0)
+    return np.stack((
+        aw * bw - ax * bx - ay * by - az * bz,
+        aw * bx + ax * bw + ay * bz - az * by,
+        aw * by - ax * bz + ay * bw + az * bx,
+        aw * bz + ax * by - ay * bx + az * bw,
+    ), axis=-1)
+
+
+def quaternion_conjugate(q: np.ndarray) -> np.ndarray:
+    """(w, -x, -y, -z): the inverse of a unit quaternion."""
+    q = np.asarray(q, dtype=float)
+    return q * np.array([1.0, -1.0, -1.0, -1.0])
+
+
+def quaternion_normalize(q: np.ndarray) -> np.ndarray:
+    """Scale each quaternion to unit length."""
+    q = np.asarray(q, dtype=float)
+    return q / np.linalg.norm(q, axis=-1, keepdims=True)
+
+
+def quaternion_to_matrix(q: np.ndarray) -> np.ndarray:
+    """Rotation matrices (..., 3, 3) of unit quaternions (..., 4)."""
+    w, x, y, z = np.moveaxis(quaternion_normalize(q), -1, 0)
+    return np.stack((
+        np.stack((1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)), -1),
+        np.stack((2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)), -1),
+        np.stack((2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)), -1),
+    ), axis=-2)
+
+
+def matrix_to_quaternion(matrix: np.ndarray) -> np.ndarray:
+    """Unit quaternions (..., 4) with w >= 0 of rotation matrices (..., 3, 3).
+
+    Uses the largest of the four diagonal combinations for each matrix, so
+    it is accurate for every rotation, including half turns.
+    """
+    m = np.asarray(matrix, dtype=float)
+    m00, m11, m22 = m[..., 0, 0], m[..., 1, 1], m[..., 2, 2]
+    candidates = np.stack((
+        np.stack((1 + m00 + m11 + m22, m[..., 2, 1] - m[..., 1, 2],
+                  m[..., 0, 2] - m[..., 2, 0], m[..., 1, 0] - m[..., 0, 1]), -1),
+        np.stack((m[..., 2, 1] - m[..., 1, 2], 1 + m00 - m11 - m22,
+                  m[..., 0, 1] + m[..., 1, 0], m[..., 0, 2] + m[..., 2, 0]), -1),
+        np.stack((m[..., 0, 2] - m[..., 2, 0], m[..., 0, 1] + m[..., 1, 0],
+                  1 - m00 + m11 - m22, m[..., 1, 2] + m[..., 2, 1]), -1),
+        np.stack((m[..., 1, 0] - m[..., 0, 1], m[..., 0, 2] + m[..., 2, 0],
+                  m[..., 1, 2] + m[..., 2, 1], 1 - m00 - m11 + m22), -1),
+    ), axis=-2)
+    traces = np.stack((1 + m00 + m11 + m22, 1 + m00 - m11 - m22,
+                       1 - m00 + m11 - m22, 1 - m00 - m11 + m22), -1)
+    best = np.argmax(traces, axis=-1)
+    q = np.take_along_axis(candidates, best[..., None, None], axis=-2)[..., 0, :]
+    q = quaternion_normalize(q)
+    return np.where(q[..., :1] < 0, -q, q)
+
+
+def quaternion_from_axis_angle(axis: np.ndarray, angle_rad: np.ndarray) -> np.ndarray:
+    """Quaternions rotating by ``angle_rad`` (...) about unit ``axis`` (3,) or (..., 3)."""
+    half = 0.5 * np.asarray(angle_rad, dtype=float)
+    axis = np.asarray(axis, dtype=float)
+    axis = axis / np.linalg.norm(axis, axis=-1, keepdims=True)
+    return np.concatenate((np.cos(half)[..., None],
+                           np.sin(half)[..., None] * axis), axis=-1)
+
+
+def quaternion_to_axis_angle(q: np.ndarray) -> np.ndarray:
+    """(angle, x, y, z) per quaternion (..., 4), Blender's axis-angle layout.
+
+    The angle is in [0, 2 pi]; a zero rotation gets the axis +Y, as in
+    Blender.
+    """
+    q = quaternion_normalize(q)
+    vector = q[..., 1:]
+    length = np.linalg.norm(vector, axis=-1)
+    angle = 2.0 * np.arctan2(length, q[..., 0])
+    safe = np.where(length > 0, length, 1.0)[..., None]
+    axis = np.where(length[..., None] > 0, vector / safe, np.array([0.0, 1.0, 0.0]))
+    return np.concatenate((angle[..., None], axis), axis=-1)
+
+
+def quaternion_continuity(q: np.ndarray, reference: np.ndarray | None = None) -> np.ndarray:
+    """Flip signs along time (axis -2) so consecutive quaternions have dot >= 0.
+
+    ``reference`` (..., 4), if given, picks the sign of the first sample:
+    the one closer to it (for example the object's current rotation).
+    """
+    q = np.asarray(q, dtype=float)
+    dots = np.sum(q[..., 1:, :] * q[..., :-1, :], axis=-1)
+    steps = np.where(dots < 0, -1.0, 1.0)
+    first = np.ones(q.shape[:-2] + (1,))
+    if reference is not None:
+        first = np.where(np.sum(q[..., :1, :] * np.asarray(reference, float)[..., None, :],
+                                axis=-1) < 0, -1.0, 1.0)
+    signs = np.cumprod(np.concatenate((first, steps), axis=-1), axis=-1)
+    return q * signs[..., None]
+
+
+def _euler_axes(order: str) -> tuple[int, int, int, float]:
+    """Axis indices (first, second, third applied) and the parity sign."""
+    if order not in EULER_ORDERS:
+        raise ValueError(f"Euler order must be one of {', '.join(EULER_ORDERS)}, "
+                         f"got {order!r}")
+    i, j, k = (_AXIS_INDEX[letter] for letter in order)
+    parity = 1.0 if (j - i) % 3 == 1 else -1.0
+    return i, j, k, parity
+
+
+def _matrix_to_euler_pair(m: np.ndarray, order: str) -> tuple[np.ndarray, np.ndarray]:
+    """Both Euler solutions (..., 3) of rotation matrices; (a, b, c) in
+    application order, mapped back onto (x, y, z)."""
+    i, j, k, s = _euler_axes(order)
+    cos_b = np.hypot(m[..., i, i], m[..., j, i])
+    regular = cos_b > _GIMBAL_EPSILON
+    a1 = np.where(regular, np.arctan2(s * m[..., k, j], m[..., k, k]),
+                  np.arctan2(-s * m[..., j, k], m[..., j, j]))
+    b1 = np.arctan2(-s * m[..., k, i], cos_b)
+    c1 = np.where(regular, np.arctan2(s * m[..., j, i], m[..., i, i]), 0.0)
+    a2 = np.where(regular, np.arctan2(-s * m[..., k, j], -m[..., k, k]), a1)
+    b2 = np.where(regular, np.arctan2(-s * m[..., k, i], -cos_b), b1)
+    c2 = np.where(regular, np.arctan2(-s * m[..., j, i], -m[..., i, i]), c1)
+    first = np.empty(m.shape[:-1])
+    second = np.empty(m.shape[:-1])
+    for axis, one, two in ((i, a1, a2), (j, b1, b2), (k, c1, c2)):
+        first[..., axis] = one
+        second[..., axis] = two
+    return first, second
+
+
+def matrix_to_euler(matrix: np.ndarray, order: str = "XYZ") -> np.ndarray:
+    """Euler angles (..., 3) as (x, y, z) radians of rotation matrices.
+
+    Of the two solutions the one with the smaller sum of absolute angles is
+    returned, as Blender's ``Matrix.to_euler`` does.
+    """
+    first, second = _matrix_to_euler_pair(np.asarray(matrix, dtype=float), order)
+    pick_second = (np.sum(np.abs(second), axis=-1) < np.sum(np.abs(first), axis=-1))
+    return np.where(pick_second[..., None], second, first)
+
+
+def quaternion_to_euler(q: np.ndarray, order: str = "XYZ") -> np.ndarray:
+    """Euler angles (..., 3) of quaternions (..., 4), as ``Quaternion.to_euler``."""
+    return matrix_to_euler(quaternion_to_matrix(q), order)
+
+
+def euler_to_matrix(euler: np.ndarray, order: str = "XYZ") -> np.ndarray:
+    """Rotation matrices (..., 3, 3) of Euler angles (..., 3) as (x, y, z)."""
+    euler = np.asarray(euler, dtype=float)
+    i, j, k, _ = _euler_axes(order)
+    matrix = np.broadcast_to(np.eye(3), euler.shape[:-1] + (3, 3))
+    for axis in (i, j, k):
+        matrix = _axis_rotation(axis, euler[..., axis]) @ matrix
+    return matrix
+
+
+def _axis_rotation(axis: int, angle: np.ndarray) -> np.ndarray:
+    """Matrices (..., 3, 3) rotating by ``angle`` about a coordinate axis."""
+    c, s = np.cos(angle), np.sin(angle)
+    matrix = np.zeros(np.shape(angle) + (3, 3))
+    u, v = (axis + 1) % 3, (axis + 2) % 3
+    matrix[..., axis, axis] = 1.0
+    matrix[..., u, u] = c
+    matrix[..., v, v] = c
+    matrix[..., u, v] = -s
+    matrix[..., v, u] = s
+    return matrix
+
+
+def _wrap(angle: np.ndarray) -> np.ndarray:
+    """Angles wrapped into [-pi, pi)."""
+    return (angle + np.pi) % (2 * np.pi) - np.pi
+
+
+def continuous_euler(q: np.ndarray, order: str = "XYZ",
+                     reference: np.ndarray | None = None) -> np.ndarray:
+    """Euler angles (..., T, 3) of quaternions (..., T, 4), continuous in time.
+
+    At every sample the one of the two equivalent Euler solutions closer to
+    the previous sample is taken (so passing over the gimbal pole does not
+    jump), then each angle is unwrapped so it never jumps by a full turn.
+    ``reference`` (..., 3), for example the object's current Euler angles,
+    sets the branch and the whole turns of the first sample.
+    """
+    first, second = _matrix_to_euler_pair(quaternion_to_matrix(q), order)
+    # The two solutions swap roles under the step from t-1 to t, so whether
+    # to change branch at t does not depend on the branch held at t-1.
+    stay = np.sum(np.abs(_wrap(first[..., 1:, :] - first[..., :-1, :])), axis=-1)
+    swap = np.sum(np.abs(_wrap(second[..., 1:, :] - first[..., :-1, :])), axis=-1)
+    if reference is None:
+        start = (np.sum(np.abs(second[..., :1, :]), axis=-1)
+                 < np.sum(np.abs(first[..., :1, :]), axis=-1))
+    else:
+        reference = np.asarray(reference, dtype=float)[..., None, :]
+        start = (np.sum(np.abs(_wrap(second[..., :1, :] - reference)), axis=-1)
+                 < np.sum(np.abs(_wrap(first[..., :1, :] - reference)), axis=-1))
+    changes = np.concatenate((start, swap < stay), axis=-1)
+    on_second = (np.cumsum(changes, axis=-1) % 2).astype(bool)
+    euler = np.where(on_second[..., None], second, first)
+    euler = np.unwrap(euler, axis=-2)
+    if reference is not None:
+        turns = np.round((euler[..., :1, :] - reference) / (2 * np.pi))
+        euler = euler - 2 * np.pi * turns
+    return euler
+
+
+def axis_vector(axis: str) -> np.ndarray:
+    """The unit vector (3,) of a signed axis name such as '-Y'."""
+    if axis not in AXES:
+        raise ValueError(f"axis must be one of {', '.join(AXES)}, got {axis!r}")
+    vector = np.zeros(3)
+    vector[_AXIS_INDEX[axis[-1]]] = -1.0 if axis.startswith("-") else 1.0
+    return vector
+
+
+def axis_basis(forward_axis: str = "-Y", up_axis: str = "Z") -> np.ndarray:
+    """The rotation (3, 3) taking a rig's local axes onto the core body frame.
+
+    It maps the rig's ``forward_axis`` onto +X and its ``up_axis`` onto +Z
+    (the body frame: forward +X, left +Y, up +Z), so that
+    ``object_world_rotation = core_body_rotation @ axis_basis(...)``.
+    """
+    forward = axis_vector(forward_axis)
+    up = axis_vector(up_axis)
+    if abs(float(forward @ up)) > 0.5:
+        raise ValueError(f"forward axis {forward_axis} and up axis {up_axis} "
+                         f"must be perpendicular")
+    left = np.cross(up, forward)
+    return np.stack((forward, left, up), axis=0)
