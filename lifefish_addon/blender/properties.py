@@ -1,0 +1,341 @@
+"""LifeFish's Blender properties: per-fish parameters, the fish list, the scene.
+
+``LIFEFISH_PG_parameters`` is generated from the metadata of
+``core.parameters.parameter_fields()``, so each core parameter appears once
+in Blender with its range, unit and a tooltip naming the paper's symbol and
+equation. Each 4x4 transition matrix is stored as four 4-vectors (one per
+row, property ``<name>_row<i>``); the optional K_F is a bool
+(``use_<name>``) plus a float.
+"""
+
+import bpy
+import numpy as np
+from bpy.props import (BoolProperty, CollectionProperty, EnumProperty,
+                       FloatProperty, FloatVectorProperty, IntProperty,
+                       PointerProperty, StringProperty)
+
+from ..core import parameters as core_parameters
+from ..core.motion_modules import MODULE_COUNT
+from ..core.tank import Tank
+
+_UNIT_SUFFIXES = ("_rad_per_m", "_kg_m3", "_rad_s", "_per_s", "_m2", "_kg",
+                  "_rad", "_m", "_s", "_n")
+
+# Units that have a Blender subtype or unit, so the field shows it natively.
+_SUBTYPE_BY_UNIT = {"rad": "ANGLE", "m": "DISTANCE", "s": "TIME_ABSOLUTE",
+                    "fraction": "FACTOR"}
+_BLENDER_UNIT_BY_UNIT = {"kg": "MASS", "m^2": "AREA", "rad/s": "ROTATION"}
+
+
+def matrix_row_name(name, row):
+    """The property holding row ``row`` of the matrix parameter ``name``."""
+    return f"{name}_row{row}"
+
+
+def optional_flag_name(name):
+    """The bool property that says whether the optional ``name`` is set."""
+    return f"use_{name}"
+
+
+def label(spec):
+    """A short UI label for a parameter field: its name without the unit."""
+    name = spec.name
+    for suffix in _UNIT_SUFFIXES:
+        if name.endswith(suffix):
+            name = name[: -len(suffix)]
+            break
+    return name.replace("_", " ").capitalize()
+
+
+def tooltip(spec):
+    """The parameter's doc line, the paper's symbol and equation, and unit."""
+    meta = spec.metadata
+    parts = [meta["doc"].rstrip(".") + "."]
+    references = []
+    if meta["symbol"]:
+        references.append(meta["symbol"])
+    for item in filter(None, (s.strip() for s in meta["equation"].split(","))):
+        references.append(("section " if "." in item else "eq. ") + item)
+    if references:
+        parts.append("Paper: " + ", ".join(references) + ".")
+    if meta["unit"]:
+        parts.append(f"Unit: {meta['unit']}.")
+    return " ".join(parts)
+
+
+def _float32_decimal(value):
+    """The shortest decimal that a Blender float (32-bit) stands for.
+
+    Blender stores FloatProperty values in single precision; reading 0.06
+    back gives 0.0599999986.... Taking the shortest decimal that rounds to
+    the same float32 gives back 0.06, so settings survive the round trip
+    Blender -> FishParameters -> preset file -> Blender unchanged.
+    """
+    return float(str(np.float32(value)))
+
+
+def _scalar_property(spec):
+    meta = spec.metadata
+    keywords = {"name": label(spec), "description": tooltip(spec),
+                "precision": 4}
+    default = spec.default if spec.default is not None else 0.0
+    keywords["default"] = float(default)
+    if meta["minimum"] is not None:
+        keywords["min"] = float(meta["minimum"])
+    if meta["maximum"] is not None:
+        keywords["max"] = float(meta["maximum"])
+    subtype = _SUBTYPE_BY_UNIT.get(meta["unit"])
+    if subtype:
+        keywords["subtype"] = subtype
+    blender_unit = _BLENDER_UNIT_BY_UNIT.get(meta["unit"])
+    if blender_unit:
+        keywords["unit"] = blender_unit
+    return FloatProperty(**keywords)
+
+
+def _parameter_annotations():
+    annotations = {}
+    for spec in core_parameters.parameter_fields():
+        name = spec.name
+        if name in core_parameters.matrix_field_names():
+            for row in range(MODULE_COUNT):
+                annotations[matrix_row_name(name, row)] = FloatVectorProperty(
+                    name=f"{label(spec)} row {row}",
+                    description=tooltip(spec), size=MODULE_COUNT,
+                    default=spec.default[row], min=0.0, max=1.0,
+                    precision=3)
+        elif name == "initial_distribution":
+            annotations[name] = FloatVectorProperty(
+                name=label(spec), description=tooltip(spec),
+                size=MODULE_COUNT, default=spec.default, min=0.0, max=1.0,
+                precision=3)
+        else:
+            if spec.metadata["optional"]:
+                annotations[optional_flag_name(name)] = BoolProperty(
+                    name=f"Set {label(spec)}",
+                    description="Use the value below instead of the "
+                    "derived default. " + tooltip(spec),
+                    default=spec.default is not None)
+            annotations[name] = _scalar_property(spec)
+    return annotations
+
+
+def _to_parameters(self):
+    """These settings as validated :class:`FishParameters`.
+
+    Raises ``ParameterError`` naming the first invalid parameter.
+    """
+    values = {}
+    for spec in core_parameters.parameter_fields():
+        name = spec.name
+        if name in core_parameters.matrix_field_names():
+            values[name] = [[_float32_decimal(x)
+                             for x in getattr(self, matrix_row_name(name, r))]
+                            for r in range(MODULE_COUNT)]
+        elif name == "initial_distribution":
+            values[name] = [_float32_decimal(x) for x in getattr(self, name)]
+        elif (spec.metadata["optional"]
+              and not getattr(self, optional_flag_name(name))):
+            values[name] = None
+        else:
+            values[name] = _float32_decimal(getattr(self, name))
+    return core_parameters.from_dict(values)
+
+
+def _from_parameters(self, parameters):
+    """Set every property from ``parameters`` (:class:`FishParameters`)."""
+    for spec in core_parameters.parameter_fields():
+        name = spec.name
+        value = getattr(parameters, name)
+        if name in core_parameters.matrix_field_names():
+            for row in range(MODULE_COUNT):
+                setattr(self, matrix_row_name(name, row), value[row])
+        elif name == "initial_distribution":
+            setattr(self, name, value)
+        elif spec.metadata["optional"]:
+            setattr(self, optional_flag_name(name), value is not None)
+            if value is not None:
+                setattr(self, name, value)
+        else:
+            setattr(self, name, value)
+
+
+def _matrix(self, name):
+    """The matrix parameter ``name`` as a 4x4 numpy array (unvalidated),
+    with the values :meth:`to_parameters` would use."""
+    return np.array([[_float32_decimal(x)
+                      for x in getattr(self, matrix_row_name(name, row))]
+                     for row in range(MODULE_COUNT)], dtype=float)
+
+
+def _set_matrix(self, name, matrix):
+    for row in range(MODULE_COUNT):
+        setattr(self, matrix_row_name(name, row), tuple(matrix[row]))
+
+
+LIFEFISH_PG_parameters = type(
+    "LIFEFISH_PG_parameters", (bpy.types.PropertyGroup,), {
+        "__doc__": "Every simulation parameter of one fish",
+        "__annotations__": _parameter_annotations(),
+        "to_parameters": _to_parameters,
+        "from_parameters": _from_parameters,
+        "matrix": _matrix,
+        "set_matrix": _set_matrix,
+    })
+
+
+AXIS_ITEMS = (
+    ('X', "X", "Positive X axis"),
+    ('Y', "Y", "Positive Y axis"),
+    ('Z', "Z", "Positive Z axis"),
+    ('-X', "-X", "Negative X axis"),
+    ('-Y', "-Y", "Negative Y axis"),
+    ('-Z', "-Z", "Negative Z axis"),
+)
+FIN_AXIS_ITEMS = (
+    ('X', "X", "Rotate the fin bone about its local X axis"),
+    ('Y', "Y", "Rotate the fin bone about its local Y axis (along the bone)"),
+    ('Z', "Z", "Rotate the fin bone about its local Z axis"),
+)
+
+
+DEFAULT_FIN_AXIS = 'Z'
+DEFAULT_FORWARD_AXIS = '-Y'
+DEFAULT_UP_AXIS = 'Z'
+
+
+PRESET_TARGET_ITEMS = (
+    ('ACTIVE', "Active Fish", "The fish selected in the LifeFish list"),
+    ('SELECTED', "Selected Objects",
+     "Every listed fish whose object is selected in the viewport"),
+    ('ALL', "All Fish", "Every fish of the LifeFish list"),
+)
+
+
+def _poll_armature(_self, obj):
+    return obj.type == 'ARMATURE'
+
+
+def _on_object_changed(self, _context):
+    if self.object is not None and self.armature is None:
+        fill_armature(self)
+
+
+def find_armature(obj):
+    """The armature that moves ``obj``: itself, or its Armature modifier's."""
+    if obj is None:
+        return None
+    if obj.type == 'ARMATURE':
+        return obj
+    for modifier in getattr(obj, "modifiers", ()):
+        if modifier.type == 'ARMATURE' and modifier.object is not None:
+            return modifier.object
+    return None
+
+
+_FIN_BONE_HINTS = ("caudal", "fin", "tail")
+
+
+def guess_fin_bone(armature):
+    """A bone whose name says it is the caudal fin, or '' if none does."""
+    if armature is None:
+        return ""
+    for hint in _FIN_BONE_HINTS:
+        for bone in armature.data.bones:
+            if hint in bone.name.lower():
+                return bone.name
+    return ""
+
+
+def fill_armature(fish):
+    """Fill a fish item's armature and fin bone from its object."""
+    fish.armature = find_armature(fish.object)
+    if not fish.fin_bone:
+        fish.fin_bone = guess_fin_bone(fish.armature)
+
+
+class LIFEFISH_PG_fish(bpy.types.PropertyGroup):
+    """One fish of the scene's list: the object and its own settings."""
+
+    object: PointerProperty(
+        name="Object", type=bpy.types.Object, update=_on_object_changed,
+        description="The object that swims (a mesh or an armature)")
+    seed: IntProperty(
+        name="Seed", default=0, min=0,
+        description="Seed of this fish's own random stream")
+    preset: StringProperty(
+        name="Preset", default="",
+        description="The preset these settings started from")
+    parameters: PointerProperty(type=LIFEFISH_PG_parameters)
+    armature: PointerProperty(
+        name="Armature", type=bpy.types.Object, poll=_poll_armature,
+        description="The armature whose caudal-fin bone beats")
+    fin_bone: StringProperty(
+        name="Fin Bone", default="",
+        description="The caudal-fin bone (empty: body motion only)")
+    fin_axis: EnumProperty(
+        name="Fin Axis", items=FIN_AXIS_ITEMS, default=DEFAULT_FIN_AXIS,
+        description="The fin bone's local axis the beat rotates about")
+    forward_axis: EnumProperty(
+        name="Forward", items=AXIS_ITEMS, default=DEFAULT_FORWARD_AXIS,
+        description="The object's local axis that points to its head")
+    up_axis: EnumProperty(
+        name="Up", items=AXIS_ITEMS, default=DEFAULT_UP_AXIS,
+        description="The object's local axis that points to its back")
+
+
+class LIFEFISH_PG_scene(bpy.types.PropertyGroup):
+    """The scene's aquarium, fish list and bake settings (Scene.lifefish)."""
+
+    tank_object: PointerProperty(
+        name="Tank", type=bpy.types.Object,
+        description="An object whose world bounding box is the tank "
+        "(empty: use the size and centre below)")
+    tank_center: FloatVectorProperty(
+        name="Centre", size=3, subtype='TRANSLATION',
+        default=Tank().center_m, description="Centre of the tank, metres")
+    tank_size: FloatVectorProperty(
+        name="Size", size=3, subtype='XYZ_LENGTH', min=0.0,
+        default=Tank().size_m, description="Size of the tank, metres")
+    food_collection: PointerProperty(
+        name="Food", type=bpy.types.Collection,
+        description="Each object of this collection is a food particle")
+    fish: CollectionProperty(type=LIFEFISH_PG_fish)
+    fish_index: IntProperty(name="Active Fish", default=0, min=0)
+    use_scene_frame_range: BoolProperty(
+        name="Scene Frame Range", default=True,
+        description="Bake the scene's frame range")
+    frame_start: IntProperty(name="Start", default=1, min=0)
+    frame_end: IntProperty(name="End", default=250, min=0)
+    preset_target: EnumProperty(
+        name="Apply Presets To", items=PRESET_TARGET_ITEMS, default='ACTIVE',
+        description="Which fish the preset menu applies a preset to")
+    last_bake: StringProperty(
+        name="Last Bake", default="",
+        description="What the last bake made, and when")
+
+    @property
+    def active_fish(self):
+        """The fish item selected in the list, or None."""
+        if 0 <= self.fish_index < len(self.fish):
+            return self.fish[self.fish_index]
+        return None
+
+
+classes = (
+    LIFEFISH_PG_parameters,
+    LIFEFISH_PG_fish,
+    LIFEFISH_PG_scene,
+)
+
+
+def register():
+    for cls in classes:
+        bpy.utils.register_class(cls)
+    bpy.types.Scene.lifefish = PointerProperty(type=LIFEFISH_PG_scene)
+
+
+def unregister():
+    del bpy.types.Scene.lifefish
+    for cls in reversed(classes):
+        bpy.utils.unregister_class(cls)
