@@ -1,0 +1,145 @@
+"""Operators that edit the scene's fish list and a fish's matrices."""
+
+import bpy
+from bpy.props import BoolProperty
+
+from ..core.parameters import FishParameters, matrix_field_names, normalize_rows
+from . import properties
+
+
+def next_seed(settings):
+    """A seed no fish of the list has yet."""
+    return max((item.seed for item in settings.fish), default=-1) + 1
+
+
+def add_fish(settings, obj, seed=None, parameters=None, preset=""):
+    """Append ``obj`` to the fish list with its armature and fin bone filled
+    in; returns the new item."""
+    item = settings.fish.add()
+    item.seed = next_seed(settings) if seed is None else seed
+    item.parameters.from_parameters(parameters or FishParameters())
+    item.preset = preset
+    item.object = obj
+    properties.fill_armature(item)
+    settings.fish_index = len(settings.fish) - 1
+    return item
+
+
+class LIFEFISH_OT_fish_add(bpy.types.Operator):
+    """Add the selected objects to the LifeFish list (each with a new seed)"""
+
+    bl_idname = "lifefish.fish_add"
+    bl_label = "Add Selected Fish"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    def execute(self, context):
+        settings = context.scene.lifefish
+        selected = list(context.selected_objects)
+        if not selected:
+            self.report({'ERROR'}, "Select the objects to add as fish")
+            return {'CANCELLED'}
+        listed = {item.object.name for item in settings.fish if item.object}
+        # An armature that deforms a selected mesh moves with that fish.
+        driving = {properties.find_armature(obj).name for obj in selected
+                   if obj.type != 'ARMATURE' and properties.find_armature(obj)}
+        tank = settings.tank_object
+        new = [obj for obj in selected
+               if obj.name not in listed and obj.name not in driving
+               and obj != tank]
+        if not new:
+            self.report({'ERROR'},
+                        "The selected objects are already in the fish list")
+            return {'CANCELLED'}
+        for obj in sorted(new, key=lambda o: o.name):
+            add_fish(settings, obj)
+        self.report({'INFO'}, f"Added {len(new)} fish")
+        return {'FINISHED'}
+
+
+class LIFEFISH_OT_fish_remove(bpy.types.Operator):
+    """Remove the active fish from the LifeFish list (its keys stay)"""
+
+    bl_idname = "lifefish.fish_remove"
+    bl_label = "Remove Fish"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    @classmethod
+    def poll(cls, context):
+        return context.scene.lifefish.active_fish is not None
+
+    def execute(self, context):
+        settings = context.scene.lifefish
+        settings.fish.remove(settings.fish_index)
+        settings.fish_index = max(0, min(settings.fish_index,
+                                         len(settings.fish) - 1))
+        return {'FINISHED'}
+
+
+class LIFEFISH_OT_fish_select(bpy.types.Operator):
+    """Select the active fish's object and make it the active object"""
+
+    bl_idname = "lifefish.fish_select"
+    bl_label = "Select Fish"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    @classmethod
+    def poll(cls, context):
+        fish = context.scene.lifefish.active_fish
+        return fish is not None and fish.object is not None
+
+    def execute(self, context):
+        obj = context.scene.lifefish.active_fish.object
+        if obj.name not in context.view_layer.objects:
+            self.report({'ERROR'},
+                        f"'{obj.name}' is not in the current view layer")
+            return {'CANCELLED'}
+        for other in context.view_layer.objects:
+            other.select_set(False)
+        obj.select_set(True)
+        context.view_layer.objects.active = obj
+        return {'FINISHED'}
+
+
+class LIFEFISH_OT_normalize_rows(bpy.types.Operator):
+    """Scale each row of the transition matrices to sum to 1 (a row of zeros
+    becomes 'stay in this module')"""
+
+    bl_idname = "lifefish.normalize_rows"
+    bl_label = "Normalize Rows"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    all_fish: BoolProperty(
+        name="All Fish", default=False,
+        description="Normalize the matrices of every fish, not only the "
+        "active one")
+
+    @classmethod
+    def poll(cls, context):
+        return context.scene.lifefish.active_fish is not None
+
+    def execute(self, context):
+        settings = context.scene.lifefish
+        targets = settings.fish if self.all_fish else [settings.active_fish]
+        for item in targets:
+            for name in matrix_field_names():
+                item.parameters.set_matrix(
+                    name, normalize_rows(item.parameters.matrix(name)))
+        return {'FINISHED'}
+
+
+classes = (
+    LIFEFISH_OT_fish_add,
+    LIFEFISH_OT_fish_remove,
+    LIFEFISH_OT_fish_select,
+    LIFEFISH_OT_normalize_rows,
+)
+
+
+def register():
+    for cls in classes:
+        bpy.utils.register_class(cls)
+
+
+def unregister():
+    for cls in reversed(classes):
+        bpy.utils.unregister_class(cls)

@@ -1,0 +1,316 @@
+"""The LifeFish tab of the 3D Viewport sidebar, its fish list and menus.
+
+Panels: Aquarium, Fish (with the preset menu in its header), Behaviour
+(the two transition matrices as grids with row sums), Physics and Fin (one
+sub-panel per parameter group, generated from the core's metadata) and
+Bake.
+"""
+
+import bpy
+
+from ..core import parameters as core_parameters
+from ..core import presets
+from ..core.motion_modules import MODULE_COUNT
+from . import jobs, properties
+
+CATEGORY = "LifeFish"
+
+_MODULE_SHORT = ("Acc", "Nat", "Cru", "Slow")
+_MATRIX_LABELS = {"free_transition": "Free Swimming",
+                  "target_transition": "Target-Oriented Swimming"}
+_BEHAVIOUR_FIELDS = ("decision_interval_s", "decision_interval_jitter")
+_SHOWN_ELSEWHERE = frozenset(
+    ("body_length_m", "initial_distribution") + _BEHAVIOUR_FIELDS
+    + core_parameters.matrix_field_names())
+
+
+def row_sum_ok(total):
+    """Whether a matrix row sum counts as 1 (the core's tolerance)."""
+    return abs(total - 1.0) <= core_parameters.STOCHASTIC_TOLERANCE
+
+
+def draw_parameter(layout, group, name):
+    """One core parameter of a fish's settings (an optional one with its
+    on/off switch)."""
+    spec = next(s for s in core_parameters.parameter_fields()
+                if s.name == name)
+    if spec.metadata["optional"]:
+        row = layout.row(align=True)
+        row.prop(group, properties.optional_flag_name(name), text="")
+        sub = row.row(align=True)
+        sub.active = getattr(group, properties.optional_flag_name(name))
+        sub.prop(group, name)
+    else:
+        layout.prop(group, name)
+
+
+def draw_matrix(layout, group, name):
+    """A 4x4 matrix as a grid; each row shows its sum, flagged if not 1."""
+    box = layout.box()
+    box.label(text=_MATRIX_LABELS.get(name, name))
+    header = box.row(align=True)
+    header.label(text="")
+    for short in _MODULE_SHORT:
+        header.label(text=short)
+    header.label(text="Sum")
+    matrix = group.matrix(name)
+    for row_index in range(MODULE_COUNT):
+        total = float(matrix[row_index].sum())
+        row = box.row(align=True)
+        row.alert = not row_sum_ok(total)
+        row.label(text=_MODULE_SHORT[row_index])
+        for column in range(MODULE_COUNT):
+            row.prop(group, properties.matrix_row_name(name, row_index),
+                     index=column, text="")
+        if row_sum_ok(total):
+            row.label(text=f"{total:.3f}")
+        else:
+            row.label(text=f"{total:.3f}", icon='ERROR')
+    return all(row_sum_ok(float(r.sum())) for r in matrix)
+
+
+class LIFEFISH_UL_fish(bpy.types.UIList):
+    """The scene's fish: object, preset and seed."""
+
+    def draw_item(self, _context, layout, _data, item, _icon, _active_data,
+                  _active_property, _index=0, _flt_flag=0):
+        row = layout.row(align=True)
+        if item.object is None:
+            row.alert = True
+            row.label(text="(missing object)", icon='ERROR')
+        else:
+            row.label(text=item.object.name, icon='OBJECT_DATA')
+        row.label(text=item.preset or "defaults")
+        row.label(text=f"seed {item.seed}")
+
+
+class LIFEFISH_MT_presets_delete(bpy.types.Menu):
+    """User presets, each with a delete entry"""
+
+    bl_label = "Delete User Preset"
+
+    def draw(self, _context):
+        layout = self.layout
+        user = [info for info in presets.list_presets(jobs.user_preset_dir())
+                if info.source == "user"]
+        if not user:
+            layout.label(text="No user presets")
+        for info in user:
+            layout.operator("lifefish.preset_delete", text=info.name,
+                            icon='TRASH').name = info.name
+
+
+class LIFEFISH_MT_presets(bpy.types.Menu):
+    """Apply a preset, save the active fish as one, delete user presets"""
+
+    bl_label = "LifeFish Presets"
+
+    def draw(self, context):
+        layout = self.layout
+        settings = context.scene.lifefish
+        layout.props_enum(settings, "preset_target")
+        layout.separator()
+        for info in presets.list_presets(jobs.user_preset_dir()):
+            operator = layout.operator(
+                "lifefish.preset_apply", text=info.name,
+                icon='USER' if info.source == "user" else 'PRESET')
+            operator.name = info.name
+            operator.target = settings.preset_target
+        layout.separator()
+        layout.operator("lifefish.preset_save", icon='ADD')
+        layout.menu(LIFEFISH_MT_presets_delete.__name__, icon='TRASH')
+
+
+class _LifeFishPanel:
+    bl_space_type = 'VIEW_3D'
+    bl_region_type = 'UI'
+    bl_category = CATEGORY
+
+
+class LIFEFISH_PT_aquarium(_LifeFishPanel, bpy.types.Panel):
+    """The tank and the food"""
+
+    bl_label = "Aquarium"
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        settings = context.scene.lifefish
+        layout.prop(settings, "tank_object")
+        if settings.tank_object is None:
+            layout.prop(settings, "tank_center")
+            layout.prop(settings, "tank_size")
+        layout.prop(settings, "food_collection")
+        layout.operator("lifefish.add_aquarium", icon='ADD')
+
+
+class LIFEFISH_PT_fish(_LifeFishPanel, bpy.types.Panel):
+    """The fish list and the active fish's object, rig and axes"""
+
+    bl_label = "Fish"
+
+    def draw_header_preset(self, context):
+        fish = context.scene.lifefish.active_fish
+        text = fish.preset if fish is not None and fish.preset else "Presets"
+        self.layout.menu(LIFEFISH_MT_presets.__name__, text=text,
+                         icon='PRESET')
+
+    def draw(self, context):
+        layout = self.layout
+        settings = context.scene.lifefish
+        row = layout.row()
+        row.template_list(LIFEFISH_UL_fish.__name__, "", settings, "fish",
+                          settings, "fish_index", rows=4)
+        column = row.column(align=True)
+        column.operator("lifefish.fish_add", icon='ADD', text="")
+        column.operator("lifefish.fish_remove", icon='REMOVE', text="")
+        column.separator()
+        column.operator("lifefish.fish_select", icon='RESTRICT_SELECT_OFF',
+                        text="")
+        fish = settings.active_fish
+        if fish is None:
+            layout.label(text="Select objects and press + to add fish")
+            return
+        layout.use_property_split = True
+        layout.prop(fish, "object")
+        layout.prop(fish, "seed")
+        layout.label(text=f"Preset: {fish.preset or 'defaults'}",
+                     icon='PRESET')
+        layout.prop(fish.parameters, "body_length_m")
+        layout.prop(fish, "armature")
+        if fish.armature is not None:
+            layout.prop_search(fish, "fin_bone", fish.armature.data, "bones",
+                               icon='BONE_DATA')
+        else:
+            row = layout.row()
+            row.enabled = False
+            row.prop(fish, "fin_bone")
+        layout.prop(fish, "fin_axis")
+        layout.prop(fish, "forward_axis")
+        layout.prop(fish, "up_axis")
+
+
+class LIFEFISH_PT_behaviour(_LifeFishPanel, bpy.types.Panel):
+    """Stage 1: the module transition matrices of the active fish"""
+
+    bl_label = "Behaviour"
+    bl_options = {'DEFAULT_CLOSED'}
+
+    def draw(self, context):
+        layout = self.layout
+        fish = context.scene.lifefish.active_fish
+        if fish is None:
+            layout.label(text="No active fish")
+            return
+        group = fish.parameters
+        valid = [draw_matrix(layout, group, name)
+                 for name in core_parameters.matrix_field_names()]
+        if not all(valid):
+            layout.label(text="A row does not sum to 1", icon='ERROR')
+        layout.operator("lifefish.normalize_rows", icon='NORMALIZE_FCURVES')
+        column = layout.column()
+        column.use_property_split = True
+        column.prop(group, "initial_distribution")
+        for name in _BEHAVIOUR_FIELDS:
+            draw_parameter(column, group, name)
+
+
+class LIFEFISH_PT_physics(_LifeFishPanel, bpy.types.Panel):
+    """Stage 2, drag, limits, perception and the caudal fin"""
+
+    bl_label = "Physics and Fin"
+    bl_options = {'DEFAULT_CLOSED'}
+
+    def draw(self, context):
+        if context.scene.lifefish.active_fish is None:
+            self.layout.label(text="No active fish")
+
+
+def _group_draw(group_name):
+    names = [spec.name for spec in core_parameters.fields_in_group(group_name)
+             if spec.name not in _SHOWN_ELSEWHERE]
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        fish = context.scene.lifefish.active_fish
+        for name in names:
+            draw_parameter(layout, fish.parameters, name)
+    return names, draw
+
+
+def _group_poll(_cls, context):
+    return context.scene.lifefish.active_fish is not None
+
+
+def _group_panels():
+    """One sub-panel of Physics and Fin per parameter group with fields not
+    shown elsewhere, in the order of ``parameters.GROUPS``."""
+    panels = []
+    for group_name in core_parameters.GROUPS:
+        names, draw = _group_draw(group_name)
+        if not names:
+            continue
+        panels.append(type(
+            f"LIFEFISH_PT_physics_{group_name}", (_LifeFishPanel,
+                                                 bpy.types.Panel), {
+                "__doc__": f"The {group_name} parameters of the active fish",
+                "bl_label": group_name.capitalize(),
+                "bl_parent_id": LIFEFISH_PT_physics.__name__,
+                "parameter_names": tuple(names),
+                "poll": classmethod(_group_poll),
+                "draw": draw,
+            }))
+    return tuple(panels)
+
+
+class LIFEFISH_PT_bake(_LifeFishPanel, bpy.types.Panel):
+    """Frame range, Bake, Clear Bake and what was baked last"""
+
+    bl_label = "Bake"
+
+    def draw(self, context):
+        layout = self.layout
+        settings = context.scene.lifefish
+        layout.use_property_split = True
+        layout.prop(settings, "use_scene_frame_range")
+        if settings.use_scene_frame_range:
+            row = layout.row()
+            row.enabled = False
+            row.label(text=f"Frames {context.scene.frame_start} - "
+                      f"{context.scene.frame_end}")
+        else:
+            column = layout.column(align=True)
+            column.prop(settings, "frame_start")
+            column.prop(settings, "frame_end")
+        row = layout.row(align=True)
+        row.scale_y = 1.4
+        row.operator("lifefish.bake", icon='REC')
+        row.operator("lifefish.clear_bake", icon='TRASH')
+        if settings.last_bake:
+            layout.label(text=settings.last_bake, icon='INFO')
+
+
+GROUP_PANELS = _group_panels()
+
+classes = (
+    LIFEFISH_UL_fish,
+    LIFEFISH_MT_presets_delete,
+    LIFEFISH_MT_presets,
+    LIFEFISH_PT_aquarium,
+    LIFEFISH_PT_fish,
+    LIFEFISH_PT_behaviour,
+    LIFEFISH_PT_physics,
+    *GROUP_PANELS,
+    LIFEFISH_PT_bake,
+)
+
+
+def register():
+    for cls in classes:
+        bpy.utils.register_class(cls)
+
+
+def unregister():
+    for cls in reversed(classes):
+        bpy.utils.unregister_class(cls)
