@@ -46,16 +46,16 @@ def _param(default: Any, group: str, unit: str, doc: str, *, symbol: str = "",
 # Default transition matrices, rows = current module, columns = next module,
 # in the order acceleration, natural slowdown, cruise, slowdown (Table 1).
 DEFAULT_FREE_TRANSITION = (
+    (0.20, 0.40, 0.30, 0.10),
+    (0.35, 0.25, 0.30, 0.10),
     (0.30, 0.30, 0.30, 0.10),
-    (0.40, 0.30, 0.20, 0.10),
-    (0.30, 0.30, 0.30, 0.10),
-    (0.50, 0.20, 0.20, 0.10),
+    (0.40, 0.20, 0.30, 0.10),
 )
 DEFAULT_TARGET_TRANSITION = (
-    (0.60, 0.10, 0.25, 0.05),
-    (0.70, 0.10, 0.15, 0.05),
-    (0.60, 0.10, 0.25, 0.05),
-    (0.80, 0.05, 0.10, 0.05),
+    (0.50, 0.20, 0.15, 0.15),
+    (0.60, 0.15, 0.10, 0.15),
+    (0.60, 0.15, 0.10, 0.15),
+    (0.70, 0.10, 0.10, 0.10),
 )
 DEFAULT_INITIAL_DISTRIBUTION = (0.25, 0.25, 0.50, 0.00)
 
@@ -72,7 +72,9 @@ class FishParameters:
         0.004, "body", "kg", "Mass of the fish as a rigid body",
         symbol="m", equation="8-9", minimum=0.0, exclusive_minimum=True)
     rotation_radius_m: float = _param(
-        0.02, "body", "m", "Radius r of the moment of inertia I = m r^2",
+        0.12, "body", "m",
+        "Radius r of I = m r^2 in eq. 9; eq. 9 has no lever arm, so r sets "
+        "how quickly the fish turns (larger turns more slowly)",
         symbol="r", equation="9", minimum=0.0, exclusive_minimum=True)
 
     # --- behaviour: stage 1, the Markov chain over motion modules -----------
@@ -98,7 +100,7 @@ class FishParameters:
 
     # --- force: stage 2, the acceleration module (eqs. 3-11) ----------------
     force_n: float = _param(
-        0.004, "force", "N", "Magnitude of the propulsive force F",
+        0.0007, "force", "N", "Magnitude of the propulsive force F",
         symbol="r = |F|", equation="5-7", minimum=0.0)
     force_jitter: float = _param(
         0.3, "force", "fraction",
@@ -125,7 +127,7 @@ class FishParameters:
         "Posture-control bias: theta is raised by gain * pitch so the fish "
         "levels out", symbol="posture bias", equation="3, 4.3", minimum=0.0)
     steering_lead_s: float = _param(
-        0.3, "force", "s",
+        0.15, "force", "s",
         "Target steering aims at the error minus turn rate * lead, to avoid "
         "overshoot", equation="4.3", minimum=0.0)
 
@@ -134,13 +136,13 @@ class FishParameters:
         1000.0, "drag", "kg/m^3", "Density of the water",
         symbol="rho", equation="12", minimum=0.0, exclusive_minimum=True)
     drag_coefficient: float = _param(
-        0.05, "drag", "", "Translational drag coefficient",
+        0.09, "drag", "", "Translational drag coefficient",
         symbol="C_D", equation="12-13", minimum=0.0)
     reference_area_m2: float = _param(
         0.0006, "drag", "m^2", "Representative (wetted) area of the fish",
         symbol="S", equation="12", minimum=0.0)
     rotational_drag_coefficient: float = _param(
-        2.0, "drag", "", "Drag coefficient of the turning motion",
+        0.1, "drag", "", "Drag coefficient of the turning motion",
         symbol="C_D (rotation)", equation="12, 14", minimum=0.0)
     drag_rate_at_rest_per_s: float = _param(
         0.5, "drag", "1/s",
@@ -155,7 +157,7 @@ class FishParameters:
 
     # --- physical limits (4.1) ----------------------------------------------
     max_speed_body_lengths_per_s: float = _param(
-        8.0, "limits", "L/s", "Maximum swimming speed, in body lengths per s",
+        6.0, "limits", "L/s", "Maximum swimming speed, in body lengths per s",
         equation="4.1", minimum=0.0, exclusive_minimum=True)
     max_angular_speed_rad_s: float = _param(
         4.0, "limits", "rad/s", "Maximum turning rate",
@@ -170,7 +172,7 @@ class FishParameters:
         equation="4.1", minimum=0.0, exclusive_minimum=True,
         maximum=2 * math.pi)
     wall_perception_body_lengths: float = _param(
-        2.5, "perception", "L", "Distance at which a tank wall is perceived",
+        5.0, "perception", "L", "Distance at which a tank wall is perceived",
         equation="4.1", minimum=0.0)
     food_perception_body_lengths: float = _param(
         12.0, "perception", "L", "Distance at which food is perceived",

@@ -1,0 +1,77 @@
+"""The input layer (4.1): what each fish sees of the tank walls and the food.
+
+Vectorised over N fish and M food particles. Directions are world unit
+vectors; the field of view is a cone of half-angle fov / 2 around the
+fish's forward axis.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+NO_TARGET = -1
+
+
+def wall_avoidance(position_m: np.ndarray, forward: np.ndarray,
+                   tank_minimum_m: np.ndarray, tank_maximum_m: np.ndarray,
+                   range_m: np.ndarray, cos_half_fov: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """Which fish perceive a wall they approach, and where to turn.
+
+    A wall is perceived when the fish's heading meets it within ``range_m``
+    and the wall lies in its field of view. The wanted direction is the
+    heading with its component into each perceived wall folded back: at the
+    edge of perception the fish slides along the wall, at the wall itself it
+    leaves at the mirror angle (an "outside turn", Table 2).
+
+    Returns (seen (N,) bool, wanted direction (N, 3) unit vectors).
+    """
+    distance_to_low = position_m - tank_minimum_m            # (N, 3)
+    distance_to_high = tank_maximum_m - position_m
+    heading_to_high = forward > 0.0
+    distance = np.where(heading_to_high, distance_to_high, distance_to_low)
+    approach = np.abs(forward)                               # cos to the wall normal
+    ahead = distance / np.maximum(approach, 1e-12)           # along the heading
+    limit = range_m[:, None]
+    seen_axis = (ahead < limit) & (approach > np.maximum(cos_half_fov, 0.0)[:, None])
+    urgency = np.clip(1.0 - ahead / limit, 0.0, 1.0)
+    fold = np.where(seen_axis, 1.0 + urgency, 0.0)
+    wanted = forward * (1.0 - fold)
+    norm = np.linalg.norm(wanted, axis=1, keepdims=True)
+    wanted = np.where(norm > 1e-9, wanted / np.maximum(norm, 1e-12), -forward)
+    return seen_axis.any(axis=1), wanted
+
+
+def nearest_visible_food(position_m: np.ndarray, forward: np.ndarray,
+                         food_m: np.ndarray, available: np.ndarray,
+                         range_m: np.ndarray, cos_half_fov: np.ndarray
+                         ) -> np.ndarray:
+    """Index of the nearest food each fish sees, or NO_TARGET; shape (N,)."""
+    if food_m.shape[0] == 0 or not available.any():
+        return np.full(position_m.shape[0], NO_TARGET)
+    offset = food_m[None, :, :] - position_m[:, None, :]     # (N, M, 3)
+    distance = np.linalg.norm(offset, axis=2)
+    cos_angle = np.einsum("nmk,nk->nm", offset, forward) / np.maximum(distance, 1e-12)
+    visible = (available[None, :] & (distance < range_m[:, None])
+               & (cos_angle >= cos_half_fov[:, None]))
+    masked = np.where(visible, distance, np.inf)
+    nearest = np.argmin(masked, axis=1)
+    return np.where(np.isfinite(masked[np.arange(len(nearest)), nearest]),
+                    nearest, NO_TARGET)
+
+
+def food_eaten(snout_m: np.ndarray, food_m: np.ndarray, available: np.ndarray,
+               eat_distance_m: np.ndarray) -> np.ndarray:
+    """For each food particle, the fish that eats it now, or NO_TARGET; (M,).
+
+    A particle within a fish's eat distance of its snout is eaten by the
+    nearest such fish.
+    """
+    if food_m.shape[0] == 0:
+        return np.zeros(0, dtype=np.int64)
+    distance = np.linalg.norm(food_m[None, :, :] - snout_m[:, None, :], axis=2)
+    close = available[None, :] & (distance < eat_distance_m[:, None])
+    masked = np.where(close, distance, np.inf)
+    eater = np.argmin(masked, axis=0)
+    reached = np.isfinite(masked[eater, np.arange(food_m.shape[0])])
+    return np.where(reached, eater, NO_TARGET)

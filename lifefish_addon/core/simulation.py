@@ -1,0 +1,584 @@
+"""The simulation loop: five-layer fish (section 4) in a tank, vectorised over fish.
+
+Each internal step of fixed length ``time_step_s`` runs the layers in order:
+input (perception of walls and food, balance, limits), sensory storage (a
+target held for ``memory_s``), motion generation (free or target-oriented
+swimming; stage 1 selects a module every decision interval, stage 2 draws its
+parameters), the actuator (the module's rigid-body update) and output (pose
+and caudal fin). Output is sampled at ``fps`` by interpolating between steps,
+so the frame rate changes only the sampling, never the motion.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+import numpy as np
+
+from . import dynamics, markov, perception, random_streams
+from .motion_modules import (ACCELERATION, CRUISE, FREE_SWIMMING, MODULE_COUNT,
+                             NATURAL_SLOWDOWN, SLOWDOWN, TARGET_SWIMMING)
+from .parameters import FishParameters, ParameterError
+from .tank import Tank, validate_food
+from .trajectory import Trajectory
+
+DEFAULT_TIME_STEP_S = 1.0 / 120.0
+"""Internal step: 5 steps a frame at 24 fps, 2 at 60 fps, 4 at 30 fps."""
+PERCEPTION_INTERVAL_S = 0.05
+"""How often the input layer looks at walls and food (20 times a second)."""
+_EPSILON_STEPS = 1e-9
+_LARGEST_YAW_ERROR_RAD = 0.75 * math.pi
+_DRAW_BLOCK = 32
+_DECISION_CHANNELS = (random_streams.MODULE_CHOICE,
+                      random_streams.THETA_DEFLECTION,
+                      random_streams.PHI_DEFLECTION,
+                      random_streams.FORCE_JITTER,
+                      random_streams.DURATION_JITTER)
+
+_NO_TARGET = 0
+_WALL_TARGET = 1
+_FOOD_TARGET = 2
+
+
+class SimulationCancelled(Exception):
+    """Raised when a progress callback asks the simulation to stop."""
+
+
+class _FishArrays:
+    """Per-fish parameters stacked into (N,) arrays, plus derived quantities."""
+
+    def __init__(self, fish: Sequence[FishParameters]):
+        scalar_names = [name for name in fish[0].to_dict()
+                        if name not in ("free_transition", "target_transition",
+                                        "initial_distribution",
+                                        "fin_phase_coefficient_rad_per_m")]
+        for name in scalar_names:
+            setattr(self, name, np.array([getattr(p, name) for p in fish], float))
+        transitions = np.array([[p.free_transition, p.target_transition]
+                                for p in fish], float)            # (N, 2, 4, 4)
+        self.transition_cumulative = markov.cumulative_rows(transitions)
+        self.initial_cumulative = markov.cumulative_rows(
+            np.array([p.initial_distribution for p in fish], float))
+        self.max_speed_m_s = np.array([p.max_speed_m_s for p in fish])
+        self.fin_phase_rate_rad_per_m = np.array(
+            [p.fin_phase_rate_rad_per_m for p in fish])
+        length = self.body_length_m
+        # Deflection ranges of eqs. 3-4 by swimming mode (columns: free, target).
+        self.theta_range = np.column_stack(
+            (self.theta_deflection_rad, self.target_theta_deflection_rad))
+        self.phi_range = np.column_stack(
+            (self.phi_deflection_rad, self.target_phi_deflection_rad))
+        self.cos_half_fov = np.cos(0.5 * self.field_of_view_rad)
+        self.wall_range_m = self.wall_perception_body_lengths * length
+        self.food_range_m = self.food_perception_body_lengths * length
+        self.eat_distance_m = self.eat_distance_body_lengths * length
+        self.wall_margin_m = 0.5 * length
+        # Drag gains by module (rows: fish; columns: modules of Table 1):
+        # translational drag acts in natural slowdown and, magnified by B_v,
+        # in slowdown (eq. 15); rotational drag in every module but
+        # acceleration, magnified by B_omega in slowdown (eq. 16).
+        self.speed_drag_gain = np.zeros((len(fish), MODULE_COUNT))
+        self.speed_drag_gain[:, NATURAL_SLOWDOWN] = 1.0
+        self.speed_drag_gain[:, SLOWDOWN] = self.slowdown_translational_gain
+        self.turn_drag_gain = np.zeros((len(fish), MODULE_COUNT))
+        self.turn_drag_gain[:, NATURAL_SLOWDOWN] = 1.0
+        self.turn_drag_gain[:, CRUISE] = 1.0
+        self.turn_drag_gain[:, SLOWDOWN] = self.slowdown_rotational_gain
+
+
+class Simulation:
+    """A chunked simulation run; :func:`simulate` runs one to the end.
+
+    Arguments are those of :func:`simulate`. Call :meth:`advance` until
+    :attr:`done`, then :meth:`result`.
+    """
+
+    def __init__(self, fish: Sequence[FishParameters], seeds: Sequence[int],
+                 tank: Tank, duration_s: float, fps: float, *,
+                 food_positions_m: np.ndarray | None = None,
+                 initial_position_m: np.ndarray | None = None,
+                 initial_yaw_rad: np.ndarray | None = None,
+                 initial_pitch_rad: np.ndarray | None = None,
+                 time_step_s: float = DEFAULT_TIME_STEP_S, seed: int = 0):
+        fish = list(fish)
+        _validate_run(fish, seeds, tank, duration_s, fps, time_step_s)
+        self._food = validate_food(
+            np.zeros((0, 3)) if food_positions_m is None else food_positions_m,
+            tank)
+        count = len(fish)
+        self._tank = tank
+        self._params = _FishArrays(fish)
+        self._dt = float(time_step_s)
+        self._fps = float(fps)
+        self._seed = int(seed)
+        self._fish_seed = np.array([int(s) & 0xFFFFFFFFFFFFFFFF for s in seeds],
+                                   dtype=np.uint64)
+        self._keys = random_streams.stream_keys(self._fish_seed)
+        self._tank_minimum = tank.minimum_m
+        self._tank_maximum = tank.maximum_m
+        self._perception_steps = max(1, round(PERCEPTION_INTERVAL_S / self._dt))
+
+        margin = self._params.wall_margin_m
+        self._fish_index = np.arange(count)
+        self._reachable_low = self._tank_minimum + margin[:, None]
+        self._reachable_high = self._tank_maximum - margin[:, None]
+        if np.any(2.0 * margin >= np.min(tank.size_m)):
+            raise ParameterError(
+                "tank: smaller than the fish; every side must be longer than "
+                "one body length")
+        self._position = self._initial_positions(initial_position_m, count)
+        self._yaw = self._initial_angles(
+            initial_yaw_rad, count, "initial_yaw_rad",
+            lambda: (2.0 * random_streams.uniform(
+                self._keys, 0, random_streams.INITIAL_YAW) - 1.0) * math.pi)
+        self._pitch = self._initial_angles(
+            initial_pitch_rad, count, "initial_pitch_rad",
+            lambda: np.zeros(count))
+        self._pitch = np.clip(self._pitch, -self._params.max_pitch_rad,
+                              self._params.max_pitch_rad)
+        self._speed = np.zeros(count)
+        self._pitch_rate = np.zeros(count)
+        self._yaw_rate = np.zeros(count)
+        self._fin_phase = np.zeros(count)
+        self._module = np.full(count, -1, dtype=np.int64)
+        self._mode = np.full(count, FREE_SWIMMING, dtype=np.int64)
+        self._time_to_decision = np.zeros(count)
+        self._decision_count = np.zeros(count, dtype=np.int64)
+        self._draw_table = np.zeros((count, _DRAW_BLOCK, len(_DECISION_CHANNELS)))
+        self._draw_base = np.full(count, -_DRAW_BLOCK, dtype=np.int64)
+        self._theta_random = np.zeros(count)
+        self._phi_random = np.zeros(count)
+        self._force_scale = np.ones(count)
+        self._memory_left = np.zeros(count)
+        self._new_stimulus = np.zeros(count, dtype=bool)
+        self._target_kind = np.full(count, _NO_TARGET, dtype=np.int64)
+        self._target_direction = np.zeros((count, 3))
+        self._target_food = np.full(count, perception.NO_TARGET, dtype=np.int64)
+        self._food_available = np.ones(self._food.shape[0], dtype=bool)
+        self._food_eaten_time = np.full(self._food.shape[0], np.nan)
+        self._food_eaten_by = np.full(self._food.shape[0], -1, dtype=np.int64)
+        self._constraint_hits = np.zeros(count, dtype=np.int64)
+        self._decision_log: list[tuple[np.ndarray, ...]] = []
+
+        sample_count = int(round(duration_s * fps)) + 1
+        self._sample_time = np.arange(sample_count) / self._fps
+        in_steps = np.arange(sample_count) / (self._fps * self._dt)
+        self._sample_step = np.floor(in_steps + _EPSILON_STEPS).astype(np.int64)
+        weight = in_steps - self._sample_step
+        self._sample_weight = np.where(weight > _EPSILON_STEPS, weight, 0.0)
+        last = sample_count - 1
+        self._final_step = int(self._sample_step[last]
+                               + (self._sample_weight[last] > 0))
+        self._out_position = np.zeros((count, sample_count, 3))
+        self._out_yaw = np.zeros((count, sample_count))
+        self._out_pitch = np.zeros((count, sample_count))
+        self._out_speed = np.zeros((count, sample_count))
+        self._out_fin_phase = np.zeros((count, sample_count))
+        self._out_module = np.zeros((count, sample_count), dtype=np.int64)
+        self._out_mode = np.zeros((count, sample_count), dtype=np.int64)
+        self._step = 0
+        self._next_sample = 0
+        self._previous_state: tuple[np.ndarray, ...] | None = None
+        self._decide_and_perceive()
+        self._emit_samples()
+
+    # --- public interface ---------------------------------------------------
+    @property
+    def done(self) -> bool:
+        """True once every output sample has been produced."""
+        return self._next_sample >= self._sample_time.shape[0]
+
+    @property
+    def progress(self) -> float:
+        """Fraction of the output produced, 0 to 1."""
+        return self._next_sample / self._sample_time.shape[0]
+
+    def advance(self, seconds: float) -> None:
+        """Simulate the next ``seconds`` of output time (or up to the end)."""
+        steps = self._final_step if math.isinf(seconds) else max(
+            1, int(round(seconds / self._dt)))
+        target = min(self._final_step, self._step + steps)
+        while self._step < target:
+            self._advance_one_step()
+
+    def result(self) -> Trajectory:
+        """The sampled trajectory; runs whatever is left first."""
+        self.advance(math.inf)
+        forward, _, _ = _body_axes(self._out_yaw, self._out_pitch)
+        log = self._decision_log
+        return Trajectory(
+            time=self._sample_time.copy(),
+            position=self._out_position,
+            quaternion=_yaw_pitch_quaternion(self._out_yaw, self._out_pitch),
+            velocity=forward * self._out_speed[..., None],
+            fin_phase=self._out_fin_phase,
+            fin_angle=(self._params.fin_max_angle_rad[:, None]
+                       * np.sin(self._out_fin_phase)),              # eq. 18
+            module=self._out_module,
+            swimming_mode=self._out_mode,
+            body_length=self._params.body_length_m.copy(),
+            fish_seed=self._fish_seed.copy(),
+            fps=self._fps, seed=self._seed, time_step_s=self._dt,
+            tank_center=np.asarray(self._tank.center_m, float),
+            tank_size=np.asarray(self._tank.size_m, float),
+            decision_fish=np.concatenate([entry[0] for entry in log]),
+            decision_time=np.concatenate(
+                [np.full(entry[0].size, entry[1] * self._dt) for entry in log]),
+            decision_from=np.concatenate([entry[2] for entry in log]),
+            decision_to=np.concatenate([entry[3] for entry in log]),
+            decision_mode=np.concatenate([entry[4] for entry in log]),
+            food_position=self._food.copy(),
+            food_eaten_time=self._food_eaten_time.copy(),
+            food_eaten_by=self._food_eaten_by.copy(),
+            constraint_hits=self._constraint_hits.copy(),
+        )
+
+    # --- set-up ----------------------------------------------------------------
+    def _initial_positions(self, given: np.ndarray | None, count: int
+                           ) -> np.ndarray:
+        if given is None:
+            inset = np.minimum(1.5 * self._params.body_length_m[:, None],
+                               0.25 * np.asarray(self._tank.size_m, float))
+            low = self._tank_minimum + inset
+            span = (self._tank_maximum - inset) - low
+            draws = random_streams.uniform_channels(
+                self._keys, np.zeros(count), (random_streams.INITIAL_POSITION_X,
+                                              random_streams.INITIAL_POSITION_Y,
+                                              random_streams.INITIAL_POSITION_Z))
+            return low + draws * span
+        position = np.array(given, dtype=float)
+        if position.shape != (count, 3):
+            raise ParameterError(
+                f"initial_position_m: need shape ({count}, 3), got "
+                f"{position.shape}")
+        if not np.all(np.isfinite(position)):
+            raise ParameterError("initial_position_m: must be finite")
+        outside = np.flatnonzero(~self._tank.contains(position))
+        if outside.size:
+            index = int(outside[0])
+            raise ParameterError(
+                f"fish {index}: starts at "
+                f"{tuple(round(float(v), 4) for v in position[index])} m, "
+                f"outside the tank")
+        return position
+
+    @staticmethod
+    def _initial_angles(given, count, name, default):
+        if given is None:
+            return default()
+        angles = np.array(given, dtype=float).reshape(-1)
+        if angles.shape != (count,) or not np.all(np.isfinite(angles)):
+            raise ParameterError(f"{name}: need {count} finite angles")
+        return angles
+
+    # --- one step ---------------------------------------------------------------
+    def _advance_one_step(self) -> None:
+        if (self._next_sample < self._sample_time.shape[0]
+                and self._sample_step[self._next_sample] == self._step
+                and self._sample_weight[self._next_sample] > 0):
+            self._previous_state = self._state_snapshot()
+        self._move()
+        self._step += 1
+        self._decide_and_perceive()
+        self._emit_samples()
+
+    def _decide_and_perceive(self) -> None:
+        """Input and sensory-storage layers, then stage 1 and stage 2 draws."""
+        if self._step % self._perception_steps == 0:
+            self._perceive()
+        self._memory_left -= self._dt
+        has_target = self._memory_left > 0.0
+        self._target_kind[~has_target] = _NO_TARGET
+        self._mode = np.where(has_target, TARGET_SWIMMING, FREE_SWIMMING)
+        # A new stimulus interrupts the running module (4.3).
+        self._time_to_decision[self._new_stimulus] = 0.0
+        self._new_stimulus[:] = False
+        deciding = np.flatnonzero(self._time_to_decision <= _EPSILON_STEPS * self._dt)
+        if deciding.size:
+            self._decide(deciding)
+        self._time_to_decision -= self._dt
+
+    def _perceive(self) -> None:
+        p = self._params
+        forward, _, _ = _body_axes(self._yaw, self._pitch)
+        if self._food.shape[0]:
+            snout = self._position + forward * (0.5 * p.body_length_m[:, None])
+            eater = perception.food_eaten(snout, self._food, self._food_available,
+                                          p.eat_distance_m)
+            eaten = np.flatnonzero(eater >= 0)
+            if eaten.size:
+                self._food_available[eaten] = False
+                self._food_eaten_time[eaten] = self._step * self._dt
+                self._food_eaten_by[eaten] = eater[eaten]
+                lost = (self._target_kind == _FOOD_TARGET) & np.isin(
+                    self._target_food, eaten)
+                self._memory_left[lost] = 0.0
+                self._target_kind[lost] = _NO_TARGET
+        # Walls are seen where the fish's body would touch them.
+        wall_seen, wall_direction = perception.wall_avoidance(
+            self._position, forward, self._reachable_low, self._reachable_high,
+            p.wall_range_m, p.cos_half_fov)
+        food_seen = perception.nearest_visible_food(
+            self._position, forward, self._food, self._food_available,
+            p.food_range_m, p.cos_half_fov)
+        sees_food = (food_seen >= 0) & ~wall_seen
+        self._new_stimulus = (
+            (wall_seen & (self._target_kind != _WALL_TARGET))
+            | (sees_food & ((self._target_kind != _FOOD_TARGET)
+                            | (self._target_food != food_seen))))
+        # Sensory storage (4.2): walls take priority over food.
+        refreshed = wall_seen | sees_food
+        self._memory_left = np.where(refreshed, p.memory_s + self._dt,
+                                     self._memory_left)
+        self._target_kind = np.where(
+            wall_seen, _WALL_TARGET,
+            np.where(sees_food, _FOOD_TARGET, self._target_kind))
+        self._target_direction = np.where(wall_seen[:, None], wall_direction,
+                                          self._target_direction)
+        self._target_food = np.where(sees_food, food_seen, self._target_food)
+
+    def _decide(self, deciding: np.ndarray) -> None:
+        """Stage 1 (3.2) picks the next module; stage 2 (3.3) its parameters."""
+        p = self._params
+        mode = self._mode[deciding]
+        previous = self._module[deciding]
+        rows = p.transition_cumulative[deciding, mode, np.maximum(previous, 0)]
+        first = previous < 0
+        if first.any():
+            rows[first] = p.initial_cumulative[deciding[first]]
+        module_draw, theta_draw, phi_draw, force_draw, duration_draw = \
+            self._decision_draws(deciding).T
+        chosen = markov.select_next(rows, module_draw)
+        symmetric = random_streams.symmetric_from_uniform
+        self._theta_random[deciding] = symmetric(
+            theta_draw, p.theta_range[deciding, mode])                    # eq. 3
+        self._phi_random[deciding] = symmetric(
+            phi_draw, p.phi_range[deciding, mode])                        # eq. 4
+        self._force_scale[deciding] = 1.0 + symmetric(
+            force_draw, p.force_jitter[deciding])
+        self._time_to_decision[deciding] = p.decision_interval_s[deciding] * (
+            1.0 + symmetric(duration_draw, p.decision_interval_jitter[deciding]))
+        self._decision_log.append((deciding, self._step, previous, chosen, mode))
+        self._module[deciding] = chosen
+        self._decision_count[deciding] += 1
+
+    def _decision_draws(self, deciding: np.ndarray) -> np.ndarray:
+        """The (K, 5) uniform draws of each deciding fish's next decision.
+
+        Draws are made ahead in blocks of decisions per fish; the values are
+        those of :func:`random_streams.uniform_channels` for the fish's
+        decision counter, so blocking changes nothing but speed.
+        """
+        counter = self._decision_count[deciding]
+        offset = counter - self._draw_base[deciding]
+        stale = offset >= _DRAW_BLOCK
+        if stale.any():
+            refill = deciding[stale]
+            base = counter[stale]
+            counters = (base[:, None] + np.arange(_DRAW_BLOCK)).reshape(-1)
+            draws = random_streams.uniform_channels(
+                np.repeat(self._keys[refill], _DRAW_BLOCK), counters,
+                _DECISION_CHANNELS)
+            self._draw_table[refill] = draws.reshape(refill.size, _DRAW_BLOCK, -1)
+            self._draw_base[refill] = base
+            offset[stale] = 0
+        return self._draw_table[deciding, offset]
+
+    def _move(self) -> None:
+        """The actuator layer: one rigid-body step of every fish's module."""
+        p = self._params
+        dt = self._dt
+        module = self._module
+        cos_yaw, sin_yaw = np.cos(self._yaw), np.sin(self._yaw)
+        cos_pitch, sin_pitch = np.cos(self._pitch), np.sin(self._pitch)
+
+        # Motion generation: deflection angles of eqs. 3-4, with the posture
+        # control bias (4.3) and, when swimming to a target, the direction of
+        # the target in the body frame.
+        theta = dynamics.HALF_PI + self._theta_random + p.posture_gain * self._pitch
+        phi = dynamics.HALF_PI + self._phi_random
+        targeted = self._mode == TARGET_SWIMMING
+        any_target = targeted.any()
+        if any_target:
+            target_x, target_y, target_z = self._current_target_direction().T
+            horizontal = target_x * cos_yaw + target_y * sin_yaw
+            ahead = cos_pitch * horizontal + sin_pitch * target_z
+            aside = cos_yaw * target_y - sin_yaw * target_x
+            above = cos_pitch * target_z - sin_pitch * horizontal
+            yaw_error = np.arctan2(aside, ahead) - self._yaw_rate * p.steering_lead_s
+            # A target (nearly) behind: turn the way the fish already turns,
+            # braking and turning at once, rather than only braking.
+            behind = np.abs(yaw_error) > _LARGEST_YAW_ERROR_RAD
+            if behind.any():
+                turn_sign = np.where(self._yaw_rate >= 0.0, 1.0, -1.0)
+                yaw_error = np.where(behind, turn_sign * _LARGEST_YAW_ERROR_RAD,
+                                     yaw_error)
+            pitch_error = (np.arctan2(above, np.hypot(ahead, aside))
+                           - self._pitch_rate * p.steering_lead_s)
+            theta = np.where(targeted, theta - pitch_error, theta)
+            phi = np.where(targeted, phi + yaw_error, phi)
+
+        right_n, up_n, forward_n = dynamics.force_components(
+            p.force_n * self._force_scale, theta, phi)
+        forward_acc, pitch_acc, yaw_acc = dynamics.acceleration_from_force(
+            right_n, up_n, forward_n, p.mass_kg, p.rotation_radius_m)
+        accelerating = module == ACCELERATION
+        # While swimming to a target the fish keeps turning towards it in every
+        # module; only the acceleration module adds thrust.
+        turning = (accelerating | targeted) if any_target else accelerating
+        speed = self._speed + np.where(accelerating, forward_acc * dt, 0.0)  # eq. 10
+        turn_step = np.where(turning, dt, 0.0)
+        pitch_rate = self._pitch_rate + pitch_acc * turn_step              # eq. 11
+        yaw_rate = self._yaw_rate + yaw_acc * turn_step                    # eq. 11
+
+        # Drag: natural slowdown (eqs. 12-14), cruise (rotation only, 3.3.3),
+        # voluntary slowdown (eqs. 15-16); none while accelerating.
+        translational = dynamics.drag_rate(
+            p.drag_coefficient, p.water_density_kg_m3, p.reference_area_m2,
+            speed, p.mass_kg, p.drag_rate_at_rest_per_s)
+        turn_rate = np.hypot(pitch_rate, yaw_rate)
+        rotational = dynamics.drag_rate(
+            p.rotational_drag_coefficient, p.water_density_kg_m3,
+            p.reference_area_m2, turn_rate * p.rotation_radius_m,
+            p.mass_kg, p.drag_rate_at_rest_per_s)
+        fish = self._fish_index
+        speed = dynamics.apply_drag(
+            speed, translational * p.speed_drag_gain[fish, module], dt)
+        turn_keep = 1.0 - np.minimum(
+            rotational * p.turn_drag_gain[fish, module] * dt, 1.0)
+        turn_rate = turn_rate * turn_keep
+
+        # Physical limits (4.1).
+        speed = np.minimum(np.maximum(speed, 0.0), p.max_speed_m_s)
+        turn_scale = turn_keep * np.minimum(
+            1.0, p.max_angular_speed_rad_s / np.maximum(turn_rate, 1e-12))
+        pitch_rate = pitch_rate * turn_scale
+        self._yaw_rate = yaw_rate * turn_scale
+        pitch = self._pitch + pitch_rate * dt
+        pitch_limited = np.abs(pitch) > p.max_pitch_rad
+        if pitch_limited.any():
+            pitch = np.minimum(np.maximum(pitch, -p.max_pitch_rad), p.max_pitch_rad)
+            pitch_rate = np.where(pitch_limited, 0.0, pitch_rate)
+        self._pitch = pitch
+        self._pitch_rate = pitch_rate
+        self._yaw = self._yaw + self._yaw_rate * dt
+
+        distance = speed * dt
+        horizontal_distance = distance * cos_pitch
+        position = self._position + np.column_stack(
+            (horizontal_distance * cos_yaw, horizontal_distance * sin_yaw,
+             distance * sin_pitch))
+        outside = np.any((position < self._reachable_low)
+                         | (position > self._reachable_high), axis=1)
+        if outside.any():
+            # Last resort: the glass stops the motion into it; the fish slides.
+            position = np.minimum(np.maximum(position, self._reachable_low),
+                                  self._reachable_high)
+            self._constraint_hits += outside
+        self._position = position
+        self._speed = speed
+        self._fin_phase = self._fin_phase + p.fin_phase_rate_rad_per_m * distance  # eq. 17
+
+    def _current_target_direction(self) -> np.ndarray:
+        """World unit vector to each fish's remembered target."""
+        direction = self._target_direction
+        to_food = self._target_kind == _FOOD_TARGET
+        if to_food.any():
+            offset = self._food[np.maximum(self._target_food, 0)] - self._position
+            norm = np.linalg.norm(offset, axis=1, keepdims=True)
+            direction = np.where(to_food[:, None],
+                                 offset / np.maximum(norm, 1e-12), direction)
+        return direction
+
+    # --- output -----------------------------------------------------------------
+    def _state_snapshot(self) -> tuple[np.ndarray, ...]:
+        return (self._position.copy(), self._yaw.copy(), self._pitch.copy(),
+                self._speed.copy(), self._fin_phase.copy())
+
+    def _emit_samples(self) -> None:
+        current = (self._position, self._yaw, self._pitch, self._speed,
+                   self._fin_phase)
+        total = self._sample_time.shape[0]
+        while self._next_sample < total:
+            k = self._next_sample
+            step, weight = self._sample_step[k], self._sample_weight[k]
+            if weight == 0.0 and step == self._step:
+                state = current
+            elif weight > 0.0 and step == self._step - 1:
+                state = tuple(before + weight * (after - before) for before, after
+                              in zip(self._previous_state, current))
+            else:
+                break
+            position, yaw, pitch, speed, fin_phase = state
+            self._out_position[:, k] = position
+            self._out_yaw[:, k] = yaw
+            self._out_pitch[:, k] = pitch
+            self._out_speed[:, k] = speed
+            self._out_fin_phase[:, k] = fin_phase
+            self._out_module[:, k] = self._module
+            self._out_mode[:, k] = self._mode
+            self._next_sample += 1
+
+
+def simulate(fish: Sequence[FishParameters], seeds: Sequence[int], tank: Tank,
+             duration_s: float, fps: float, **options) -> Trajectory:
+    """Simulate ``fish`` in ``tank`` and sample the motion at ``fps``.
+
+    ``seeds`` gives each fish its own random stream. Keyword options:
+    ``food_positions_m`` (M, 3), ``initial_position_m`` (N, 3),
+    ``initial_yaw_rad`` and ``initial_pitch_rad`` (N,), ``time_step_s`` and
+    ``seed`` (recorded in the result). Invalid input raises
+    :class:`ParameterError` before anything is simulated.
+    """
+    return Simulation(fish, seeds, tank, duration_s, fps, **options).result()
+
+
+def _validate_run(fish, seeds, tank, duration_s, fps, time_step_s) -> None:
+    if not fish:
+        raise ParameterError("no fish to simulate")
+    if len(seeds) != len(fish):
+        raise ParameterError(
+            f"seeds: need one per fish ({len(fish)}), got {len(seeds)}")
+    for index, parameters in enumerate(fish):
+        if not isinstance(parameters, FishParameters):
+            raise ParameterError(f"fish {index}: not a FishParameters")
+        try:
+            parameters.validate()
+        except ParameterError as error:
+            raise ParameterError(f"fish {index}: {error}") from None
+    tank.validate()
+    for name, value in (("duration_s", duration_s), ("fps", fps),
+                        ("time_step_s", time_step_s)):
+        if not (isinstance(value, (int, float)) and math.isfinite(value)
+                and value > 0):
+            raise ParameterError(f"{name}: must be a positive number, got {value!r}")
+    if time_step_s > 1.0 / fps:
+        raise ParameterError(
+            f"time_step_s: {time_step_s:g} s is longer than a frame "
+            f"(1/{fps:g} s)")
+
+
+def _body_axes(yaw_rad: np.ndarray, pitch_rad: np.ndarray
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """World forward, left and up unit vectors of an upright fish (roll 0)."""
+    cos_yaw, sin_yaw = np.cos(yaw_rad), np.sin(yaw_rad)
+    cos_pitch, sin_pitch = np.cos(pitch_rad), np.sin(pitch_rad)
+    forward = np.stack([cos_pitch * cos_yaw, cos_pitch * sin_yaw, sin_pitch], axis=-1)
+    left = np.stack([-sin_yaw, cos_yaw, np.zeros_like(yaw_rad)], axis=-1)
+    up = np.stack([-sin_pitch * cos_yaw, -sin_pitch * sin_yaw, cos_pitch], axis=-1)
+    return forward, left, up
+
+
+def _yaw_pitch_quaternion(yaw_rad: np.ndarray, pitch_rad: np.ndarray) -> np.ndarray:
+    """(w, x, y, z) of a yaw about world Z after a nose-up pitch, roll 0.
+
+    Yaw is never wrapped, so the quaternions are sign-continuous in time.
+    """
+    cos_half_yaw, sin_half_yaw = np.cos(0.5 * yaw_rad), np.sin(0.5 * yaw_rad)
+    cos_half_pitch = np.cos(0.5 * pitch_rad)
+    sin_half_pitch = -np.sin(0.5 * pitch_rad)   # nose-up = negative about +Y
+    return np.stack([cos_half_yaw * cos_half_pitch,
+                     -sin_half_yaw * sin_half_pitch,
+                     cos_half_yaw * sin_half_pitch,
+                     sin_half_yaw * cos_half_pitch], axis=-1)
