@@ -1,0 +1,690 @@
+"""The bake: simulate the fish of a job and key them, non-destructively.
+
+Every fish gets its own new action ``<fish>_LifeFish`` with keys on every
+frame of the range for its location, its rotation (in the object's rotation
+mode) and, when it has one, the caudal-fin pose bone's rotation. When the
+armature is a separate object (a mesh fish with its armature parented under
+it), the fin keys go into the armature's own action ``<fish>_LifeFish_rig``.
+The action an object had before is remembered (an ID pointer in the
+object's ``_lifefish_bake`` custom property, with its slot identifier on
+Blender 4.4+) and never modified; :func:`clear_bake` gives it back.
+
+The simulation and the key writing are separate steps: :class:`BakeRun`
+first simulates (or takes a given :class:`Trajectory`), then writes each
+fish's keys into new, unassigned actions, and only :meth:`BakeRun.finish`
+assigns them. Until then the scene is untouched, so cancelling only deletes
+the new actions. Every check happens before anything changes.
+
+Placement: the core gives the body frame (forward +X, left +Y, up +Z) in
+the world. The rig's own forward and up axes are mapped onto it
+(:func:`rotations.axis_basis`), and a static parent's matrix
+(``parent.matrix_world @ matrix_parent_inverse``) and the object's delta
+transforms are taken out, so that the evaluated ``matrix_world`` is exactly
+the simulated position and orientation (scale kept).
+
+Rigs: the fish object is either the armature itself, or an object (a mesh)
+with its armature parented under it, so the bones move with the fish. A
+mesh parented to its armature must be baked by naming the armature as the
+fish.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import bpy
+import numpy as np
+
+from ..core import rotations
+from ..core.parameters import FishParameters, ParameterError
+from ..core.simulation import Simulation
+from ..core.tank import Tank, validate_food
+from ..core.trajectory import Trajectory
+from . import keyframes
+
+RECORD_PROPERTY = "_lifefish_bake"
+"""Custom property (a group) on every object LifeFish keyed: its LifeFish
+action, the previous action and slot, and (on the fish) the start pose."""
+
+ACTION_SUFFIX = "_LifeFish"
+RIG_ACTION_SUFFIX = "_LifeFish_rig"
+TRANSFORM_GROUP = "Object Transforms"
+FIN_AXES = ("X", "Y", "Z")
+SIMULATION_WEIGHT = 0.8
+"""Share of the progress bar given to simulating; the rest is key writing."""
+
+_TRANSFORM_PATHS = frozenset((
+    "location", "rotation_euler", "rotation_quaternion", "rotation_axis_angle",
+    "scale", "delta_location", "delta_rotation_euler", "delta_rotation_quaternion",
+    "delta_scale"))
+_SIMULATED_CHUNK_S = 0.25
+
+
+class BakeError(ValueError):
+    """A bake cannot run; the message names the fish and the problem."""
+
+
+@dataclass
+class FishBakeSpec:
+    """One fish to bake and how its rig is set up."""
+
+    obj: bpy.types.Object
+    parameters: FishParameters
+    seed: int
+    armature: bpy.types.Object | None = None
+    """The armature with the fin bone: ``obj`` itself, or an armature object
+    parented under ``obj``. None with an armature ``obj`` means ``obj``."""
+    fin_bone: str | None = ""
+    """Name of the caudal-fin pose bone; '' or None: no fin keys."""
+    fin_axis: str = "X"
+    """Bone-local axis the fin rotates about: 'X', 'Y' or 'Z'."""
+    forward_axis: str = "-Y"
+    """The rig's local axis pointing from tail to head."""
+    up_axis: str = "Z"
+    """The rig's local axis pointing out of the fish's back."""
+
+
+@dataclass
+class BakeJob:
+    """What to bake: the fish, the aquarium and the frames."""
+
+    fish: list[FishBakeSpec]
+    tank: Tank
+    food_positions_m: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    frame_start: int = 1
+    frame_end: int = 250
+    fps: float = 24.0
+    """Frames per second: ``scene.render.fps / scene.render.fps_base``."""
+    scene: bpy.types.Scene | None = None
+    """The scene the fish must be in; None: ``bpy.context.scene``."""
+
+    @property
+    def frame_count(self) -> int:
+        return int(self.frame_end) - int(self.frame_start) + 1
+
+    @property
+    def duration_s(self) -> float:
+        return (int(self.frame_end) - int(self.frame_start)) / float(self.fps)
+
+
+@dataclass
+class BakeResult:
+    """What a bake did."""
+
+    trajectory: Trajectory
+    frame_start: int
+    frame_end: int
+    fish_names: tuple[str, ...]
+    action_names: tuple[str, ...]
+    keys_written: int
+    seconds: float
+    """Wall-clock time of the whole bake (simulation and keys)."""
+    simulation_seconds: float
+    write_seconds: float
+
+    def summary(self) -> str:
+        count = len(self.fish_names)
+        names = ", ".join(self.fish_names[:3]) + (", ..." if count > 3 else "")
+        return (f"Baked {count} fish ({names}), frames {self.frame_start}-"
+                f"{self.frame_end}: {self.keys_written:,} keys in {self.seconds:.2f} s")
+
+
+@dataclass
+class _FishPlan:
+    """Everything read from the scene about one fish, before any change."""
+
+    name: str
+    obj: bpy.types.Object
+    rig: bpy.types.Object | None
+    fin_bone: str
+    fin_axis: int
+    correction: np.ndarray
+    """(4,) quaternion: rig local axes -> body frame."""
+    parent_linear: np.ndarray
+    """(3, 3) the static parent matrix's rotation-and-scale part."""
+    parent_translation: np.ndarray
+    parent_rotation: np.ndarray
+    """(4,) quaternion of ``parent_linear`` with its uniform scale removed."""
+    delta_location: np.ndarray
+    delta_rotation: np.ndarray
+    """(4,) quaternion of the object's delta rotation."""
+    start_matrix: np.ndarray
+    """(4, 4) world matrix the simulation starts from."""
+
+
+# --- checks ------------------------------------------------------------------
+
+def validate_job(job: BakeJob) -> None:
+    """Raise :class:`BakeError` for the first problem of the job; changes nothing."""
+    _plan_job(job)
+
+
+def _plan_job(job: BakeJob) -> list[_FishPlan]:
+    if not job.fish:
+        raise BakeError("no fish to bake: the fish list is empty")
+    for name in ("frame_start", "frame_end"):
+        value = getattr(job, name)
+        if isinstance(value, bool) or not float(value).is_integer():
+            raise BakeError(f"{name} must be a whole frame number, got {value!r}")
+    if job.frame_end <= job.frame_start:
+        raise BakeError(
+            f"frame range {job.frame_start}-{job.frame_end} is "
+            f"{'empty' if job.frame_end == job.frame_start else 'inverted'}: "
+            f"the end frame must come after the start frame")
+    if not (isinstance(job.fps, (int, float)) and math.isfinite(job.fps) and job.fps > 0):
+        raise BakeError(f"frame rate must be a positive number, got {job.fps!r}")
+    try:
+        job.tank.validate()
+        validate_food(np.zeros((0, 3)) if job.food_positions_m is None
+                      else job.food_positions_m, job.tank)
+    except ParameterError as error:
+        raise BakeError(str(error)) from None
+    scene = job.scene or bpy.context.scene
+    plans = []
+    keyed_as: dict[str, str] = {}
+    for index, spec in enumerate(job.fish):
+        plan = _plan_fish(index, spec, scene, job.tank)
+        roles = [(plan.obj, f"fish '{plan.name}'")]
+        if plan.rig is not None and plan.rig != plan.obj:
+            roles.append((plan.rig, f"the armature of fish '{plan.name}'"))
+        for obj, role in roles:
+            if obj.name in keyed_as:
+                what = (f"fish '{plan.name}' is listed twice"
+                        if keyed_as[obj.name] == role else
+                        f"'{obj.name}' is used twice: as {keyed_as[obj.name]} and as {role}")
+                raise BakeError(what)
+            keyed_as[obj.name] = role
+        plans.append(plan)
+    return plans
+
+
+def _plan_fish(index: int, spec: FishBakeSpec, scene, tank: Tank) -> _FishPlan:
+    obj = spec.obj
+    try:
+        name = obj.name
+    except (AttributeError, ReferenceError):
+        raise BakeError(f"fish {index + 1} has no object (it was deleted or never set)") \
+            from None
+    if scene.objects.get(name) != obj:
+        raise BakeError(f"fish '{name}' is not in the scene '{scene.name}'")
+    if not isinstance(spec.parameters, FishParameters):
+        raise BakeError(f"fish '{name}': parameters are not FishParameters")
+    try:
+        spec.parameters.validate()
+    except ParameterError as error:
+        raise BakeError(f"fish '{name}': {error}") from None
+    if isinstance(spec.seed, bool) or not isinstance(spec.seed, (int, np.integer)):
+        raise BakeError(f"fish '{name}': the seed must be a whole number, got {spec.seed!r}")
+    rig = _plan_rig(name, spec, scene)
+    fin_bone = spec.fin_bone or ""
+    if fin_bone:
+        if rig is None:
+            raise BakeError(f"fish '{name}': fin bone '{fin_bone}' given but no armature")
+        if rig.pose is None or rig.pose.bones.get(fin_bone) is None:
+            raise BakeError(f"fish '{name}': armature '{rig.name}' has no bone '{fin_bone}'")
+    if spec.fin_axis not in FIN_AXES:
+        raise BakeError(f"fish '{name}': fin axis must be X, Y or Z, got {spec.fin_axis!r}")
+    try:
+        correction = rotations.matrix_to_quaternion(
+            rotations.axis_basis(spec.forward_axis, spec.up_axis))
+    except ValueError as error:
+        raise BakeError(f"fish '{name}': {error}") from None
+    _check_free_to_move(name, obj)
+    parent_matrix = _static_parent_matrix(name, obj)
+    linear = parent_matrix[:3, :3]
+    scale = np.cbrt(np.linalg.det(linear))
+    if not (scale > 0 and np.allclose(linear.T @ linear, scale * scale * np.eye(3),
+                                      rtol=0, atol=1e-6 * scale * scale)):
+        raise BakeError(
+            f"fish '{name}': its parent transform has shear, non-uniform or negative "
+            f"scale, so the fish cannot be oriented exactly; apply the parent's scale")
+    if np.any(np.asarray(obj.scale) * np.asarray(obj.delta_scale) <= 0):
+        raise BakeError(f"fish '{name}': its scale must be positive on every axis")
+    record = obj.get(RECORD_PROPERTY)
+    if record is not None and record.get("start_matrix") is not None:
+        start = np.array(record["start_matrix"], dtype=float).reshape(4, 4)
+    else:
+        start = parent_matrix @ np.array(obj.matrix_basis)
+    position = start[:3, 3]
+    if not bool(tank.contains(position)):
+        raise BakeError(
+            f"fish '{name}' is outside the tank: it is at "
+            f"({', '.join(f'{v:.3f}' for v in position)}) m, the tank spans "
+            f"({', '.join(f'{v:.3f}' for v in tank.minimum_m)}) to "
+            f"({', '.join(f'{v:.3f}' for v in tank.maximum_m)}) m")
+    return _FishPlan(
+        name=name, obj=obj, rig=rig, fin_bone=fin_bone,
+        fin_axis=FIN_AXES.index(spec.fin_axis), correction=correction,
+        parent_linear=linear, parent_translation=parent_matrix[:3, 3],
+        parent_rotation=rotations.matrix_to_quaternion(linear / scale),
+        delta_location=np.array(obj.delta_location, dtype=float),
+        delta_rotation=_delta_rotation(obj), start_matrix=start)
+
+
+def _plan_rig(name: str, spec: FishBakeSpec, scene):
+    rig = spec.armature
+    if rig is None:
+        return spec.obj if spec.obj.type == 'ARMATURE' else None
+    try:
+        rig_name = rig.name
+    except (AttributeError, ReferenceError):
+        raise BakeError(f"fish '{name}': its armature was deleted") from None
+    if rig.type != 'ARMATURE':
+        raise BakeError(f"fish '{name}': '{rig_name}' is not an armature "
+                        f"(it is a {rig.type.lower()})")
+    if rig == spec.obj:
+        return rig
+    if scene.objects.get(rig_name) != rig:
+        raise BakeError(f"fish '{name}': its armature '{rig_name}' is not in the scene "
+                        f"'{scene.name}'")
+    ancestor = rig.parent
+    while ancestor is not None and ancestor != spec.obj:
+        ancestor = ancestor.parent
+    if ancestor is None:
+        raise BakeError(
+            f"fish '{name}': its armature '{rig_name}' does not move with it; name the "
+            f"armature as the fish (when the mesh is its child) or parent the armature "
+            f"to the fish")
+    return rig
+
+
+def _check_free_to_move(name: str, obj) -> None:
+    """The fish's own transform must be the keys' alone."""
+    active = [constraint.name for constraint in obj.constraints if not constraint.mute]
+    if active:
+        raise BakeError(f"fish '{name}' has constraints ({', '.join(active)}) that would "
+                        f"move it off the simulated path; remove or mute them")
+    animation = obj.animation_data
+    if animation is None:
+        return
+    if animation.use_tweak_mode:
+        raise BakeError(f"fish '{name}' is in NLA tweak mode; leave tweak mode first")
+    if animation.action_blend_type != 'REPLACE' or animation.action_influence < 1.0:
+        raise BakeError(f"fish '{name}': its action blending must be Replace at full "
+                        f"influence for the keys to place it")
+    driven = sorted({driver.data_path for driver in animation.drivers
+                     if driver.data_path in _TRANSFORM_PATHS and not driver.mute})
+    if driven:
+        raise BakeError(f"fish '{name}' has drivers on {', '.join(driven)}; remove them")
+
+
+def _static_parent_matrix(name: str, obj) -> np.ndarray:
+    """(4, 4) ``parent.matrix_world @ matrix_parent_inverse`` of a static parent."""
+    matrix = np.eye(4)
+    child = obj
+    while child.parent is not None:
+        parent = child.parent
+        if child.parent_type != 'OBJECT':
+            raise BakeError(f"fish '{name}': '{child.name}' is parented to a "
+                            f"{child.parent_type.lower()} of '{parent.name}'; only plain "
+                            f"object parents are supported")
+        if _is_animated(parent):
+            raise BakeError(f"fish '{name}': its parent '{parent.name}' is animated or "
+                            f"constrained; LifeFish places fish in the world and needs a "
+                            f"static parent (or none)")
+        matrix = np.array(parent.matrix_basis) @ np.array(child.matrix_parent_inverse) \
+            @ matrix
+        child = parent
+    return matrix
+
+
+def _is_animated(obj) -> bool:
+    """Whether anything can move the object's transform over time."""
+    if any(not constraint.mute for constraint in obj.constraints):
+        return True
+    animation = obj.animation_data
+    if animation is None:
+        return False
+    if any(not track.mute and len(track.strips) for track in animation.nla_tracks):
+        return True
+    if any(driver.data_path in _TRANSFORM_PATHS for driver in animation.drivers):
+        return True
+    return animation.action is not None and any(
+        fcurve.data_path in _TRANSFORM_PATHS
+        for fcurve in keyframes.fcurves_of(animation.action, obj))
+
+
+def _delta_rotation(obj) -> np.ndarray:
+    """(4,) quaternion of the delta rotation Blender applies in this mode."""
+    if obj.rotation_mode == 'AXIS_ANGLE':
+        return np.array([1.0, 0.0, 0.0, 0.0])     # Blender has none for axis-angle
+    if obj.rotation_mode == 'QUATERNION':
+        return rotations.quaternion_normalize(np.array(obj.delta_rotation_quaternion))
+    matrix = rotations.euler_to_matrix(np.array(obj.delta_rotation_euler), obj.rotation_mode)
+    return rotations.matrix_to_quaternion(matrix)
+
+
+# --- the run -------------------------------------------------------------------
+
+class BakeRun:
+    """A bake in steps, for a modal operator: :meth:`step` until :attr:`done`,
+    then :meth:`finish`; :meth:`cancel` at any time before :meth:`finish`
+    leaves the scene exactly as it was.
+
+    ``trajectory``: write this (N fish, one sample per frame) instead of
+    simulating. ``step_seconds``: roughly how long one :meth:`step` works.
+    """
+
+    def __init__(self, job: BakeJob, trajectory: Trajectory | None = None,
+                 step_seconds: float = 0.05):
+        self._started = time.perf_counter()
+        self._job = job
+        self._plans = _plan_job(job)
+        self._step_seconds = step_seconds
+        self._simulation = None
+        self._trajectory = trajectory
+        if trajectory is None:
+            self._simulation = self._new_simulation()
+        else:
+            self._check_trajectory(trajectory)
+        self._new_actions: list[list[bpy.types.Action]] = []
+        self._keys_written = 0
+        self._simulation_seconds = 0.0
+        self._write_seconds = 0.0
+        self._finished = False
+        self._cancelled = False
+        self._frames = np.arange(job.frame_start, job.frame_end + 1, dtype=np.float64)
+
+    def _new_simulation(self) -> Simulation:
+        starts = np.stack([plan.start_matrix for plan in self._plans])
+        forward = np.stack([
+            plan.start_matrix[:3, :3] @ rotations.axis_vector(spec.forward_axis)
+            for plan, spec in zip(self._plans, self._job.fish)])
+        forward /= np.linalg.norm(forward, axis=1, keepdims=True)
+        try:
+            return Simulation(
+                [spec.parameters for spec in self._job.fish],
+                [int(spec.seed) for spec in self._job.fish], self._job.tank,
+                self._job.duration_s, float(self._job.fps),
+                food_positions_m=self._job.food_positions_m,
+                initial_position_m=starts[:, :3, 3],
+                initial_yaw_rad=np.arctan2(forward[:, 1], forward[:, 0]),
+                initial_pitch_rad=np.arcsin(np.clip(forward[:, 2], -1.0, 1.0)),
+                seed=int(self._job.fish[0].seed))
+        except ParameterError as error:
+            raise BakeError(str(error)) from None
+
+    def _check_trajectory(self, trajectory: Trajectory) -> None:
+        expected = (len(self._plans), self._job.frame_count)
+        if trajectory.position.shape[:2] != expected:
+            raise BakeError(
+                f"the trajectory has {trajectory.position.shape[0]} fish x "
+                f"{trajectory.position.shape[1]} samples; the job needs {expected[0]} x "
+                f"{expected[1]} (one sample per frame)")
+
+    @property
+    def done(self) -> bool:
+        """True when every key is written (then call :meth:`finish`)."""
+        return self._trajectory is not None and len(self._new_actions) == len(self._plans)
+
+    @property
+    def progress(self) -> float:
+        """0 to 1."""
+        simulated = 1.0 if self._simulation is None else self._simulation.progress
+        written = len(self._new_actions) / len(self._plans)
+        if self._simulation is None:
+            return written
+        return SIMULATION_WEIGHT * simulated + (1.0 - SIMULATION_WEIGHT) * written
+
+    @property
+    def phase(self) -> str:
+        """'simulating', 'writing keys' or 'done'."""
+        if self._trajectory is None:
+            return "simulating"
+        return "done" if self.done else "writing keys"
+
+    def step(self) -> float:
+        """Simulate or write for about ``step_seconds``; returns the progress."""
+        self._check_open()
+        deadline = time.perf_counter() + self._step_seconds
+        while not self.done:
+            self._work_unit()
+            if time.perf_counter() >= deadline:
+                break
+        return self.progress
+
+    def _work_unit(self) -> None:
+        begin = time.perf_counter()
+        if self._trajectory is None:
+            self._simulation.advance(_SIMULATED_CHUNK_S)
+            if self._simulation.done:
+                self._trajectory = self._simulation.result()
+            self._simulation_seconds += time.perf_counter() - begin
+            return
+        index = len(self._new_actions)
+        actions, keys = _write_fish(self._plans[index], self._job.fish[index],
+                                    self._trajectory, index, self._frames)
+        self._new_actions.append(actions)
+        self._keys_written += keys
+        self._write_seconds += time.perf_counter() - begin
+
+    def finish(self) -> BakeResult:
+        """Complete what is left, assign the new actions; returns the result."""
+        self._check_open()
+        while not self.done:
+            self._work_unit()
+        begin = time.perf_counter()
+        for plan, actions in zip(self._plans, self._new_actions):
+            _install(plan, actions)
+        self._finished = True
+        self._write_seconds += time.perf_counter() - begin
+        return BakeResult(
+            trajectory=self._trajectory, frame_start=int(self._job.frame_start),
+            frame_end=int(self._job.frame_end),
+            fish_names=tuple(plan.name for plan in self._plans),
+            action_names=tuple(action.name for actions in self._new_actions
+                               for action in actions),
+            keys_written=self._keys_written,
+            seconds=time.perf_counter() - self._started,
+            simulation_seconds=self._simulation_seconds,
+            write_seconds=self._write_seconds)
+
+    def cancel(self) -> None:
+        """Delete the actions made so far; the scene is as before the bake."""
+        if self._finished or self._cancelled:
+            return
+        for actions in self._new_actions:
+            for action in actions:
+                bpy.data.actions.remove(action)
+        self._new_actions = []
+        self._cancelled = True
+
+    def _check_open(self) -> None:
+        if self._cancelled:
+            raise BakeError("this bake was cancelled")
+        if self._finished:
+            raise BakeError("this bake is already finished")
+
+
+def bake(job: BakeJob, progress: Callable[[float, str], None] | None = None,
+         trajectory: Trajectory | None = None) -> BakeResult:
+    """Bake synchronously; ``progress(fraction, message)`` is called as it goes.
+
+    Without a callback, in background mode, progress lines are printed.
+    ``trajectory``: write it instead of simulating (see :class:`BakeRun`).
+    """
+    run = BakeRun(job, trajectory=trajectory, step_seconds=0.5)
+    if progress is None and bpy.app.background:
+        progress = _print_progress
+    try:
+        while not run.done:
+            fraction = run.step()
+            if progress is not None:
+                progress(fraction, run.phase)
+        result = run.finish()
+    except BaseException:
+        run.cancel()
+        raise
+    if progress is not None:
+        progress(1.0, result.summary())
+    return result
+
+
+def _print_progress(fraction: float, message: str) -> None:
+    print(f"LifeFish bake: {100.0 * fraction:5.1f} % {message}", flush=True)
+
+
+# --- keys ------------------------------------------------------------------------
+
+def _write_fish(plan: _FishPlan, spec: FishBakeSpec, trajectory: Trajectory,
+                index: int, frames: np.ndarray) -> tuple[list, int]:
+    """New, unassigned actions holding the fish's keys, and the key count."""
+    obj = plan.obj
+    action = keyframes.new_action(obj, plan.name + ACTION_SUFFIX)
+    actions = [action]
+    keys = 0
+    location, rotation = _object_channels(plan, trajectory, index)
+    for axis in range(3):
+        keys += keyframes.write_fcurve(
+            keyframes.fcurve_for(action, obj, "location", axis, TRANSFORM_GROUP),
+            frames, location[:, axis])
+    path = _rotation_path(obj.rotation_mode)
+    for component in range(rotation.shape[1]):
+        keys += keyframes.write_fcurve(
+            keyframes.fcurve_for(action, obj, path, component, TRANSFORM_GROUP),
+            frames, rotation[:, component])
+    if plan.fin_bone:
+        rig_action = action
+        if plan.rig != obj:
+            rig_action = keyframes.new_action(plan.rig, plan.name + RIG_ACTION_SUFFIX)
+            actions.append(rig_action)
+        bone = plan.rig.pose.bones[plan.fin_bone]
+        fin = _fin_channels(bone.rotation_mode, plan.fin_axis, trajectory.fin_angle[index])
+        bone_path = (f'pose.bones["{bpy.utils.escape_identifier(bone.name)}"].'
+                     f'{_rotation_path(bone.rotation_mode)}')
+        for component in range(fin.shape[1]):
+            keys += keyframes.write_fcurve(
+                keyframes.fcurve_for(rig_action, plan.rig, bone_path, component, bone.name),
+                frames, fin[:, component])
+    return actions, keys
+
+
+def _rotation_path(rotation_mode: str) -> str:
+    if rotation_mode == 'QUATERNION':
+        return "rotation_quaternion"
+    if rotation_mode == 'AXIS_ANGLE':
+        return "rotation_axis_angle"
+    return "rotation_euler"
+
+
+def _object_channels(plan: _FishPlan, trajectory: Trajectory, index: int
+                     ) -> tuple[np.ndarray, np.ndarray]:
+    """Location (T, 3) and rotation (T, 3 or 4) values that place the object.
+
+    world = P @ T(location + delta) @ R(delta) @ R(rotation) @ S, where P is
+    the static parent matrix; the world rotation is core @ correction.
+    """
+    position = trajectory.position[index]
+    location = np.linalg.solve(plan.parent_linear,
+                               (position - plan.parent_translation).T).T
+    location -= plan.delta_location
+    # R(rotation) = R(delta)^-1 @ R(parent)^-1 @ core @ correction
+    undo = rotations.quaternion_multiply(
+        rotations.quaternion_conjugate(plan.delta_rotation),
+        rotations.quaternion_conjugate(plan.parent_rotation))
+    local = rotations.quaternion_multiply(
+        undo, rotations.quaternion_multiply(trajectory.quaternion[index], plan.correction))
+    obj = plan.obj
+    mode = obj.rotation_mode
+    if mode in rotations.EULER_ORDERS:
+        return location, rotations.continuous_euler(local, mode)
+    local = rotations.quaternion_continuity(local)
+    if mode == 'AXIS_ANGLE':
+        return location, rotations.quaternion_to_axis_angle(local)
+    return location, local
+
+
+def _fin_channels(rotation_mode: str, axis: int, angle_rad: np.ndarray) -> np.ndarray:
+    """Bone rotation values (T, 3 or 4) turning by ``angle_rad`` about ``axis``."""
+    count = angle_rad.shape[0]
+    if rotation_mode in rotations.EULER_ORDERS:
+        values = np.zeros((count, 3))
+        values[:, axis] = angle_rad     # a single-axis turn, in every order
+        return values
+    if rotation_mode == 'AXIS_ANGLE':
+        values = np.zeros((count, 4))
+        values[:, 0] = angle_rad
+        values[:, 1 + axis] = 1.0
+        return values
+    values = np.zeros((count, 4))
+    values[:, 0] = np.cos(0.5 * angle_rad)
+    values[:, 1 + axis] = np.sin(0.5 * angle_rad)
+    return values
+
+
+# --- installing and clearing -------------------------------------------------------
+
+def _install(plan: _FishPlan, actions: list) -> None:
+    """Assign the new actions, remembering (once) what the objects had before."""
+    _install_action(plan.obj, actions[0], plan.name + ACTION_SUFFIX,
+                    start_matrix=plan.start_matrix)
+    rig_record = plan.obj[RECORD_PROPERTY]
+    if len(actions) > 1:
+        _install_action(plan.rig, actions[1], plan.name + RIG_ACTION_SUFFIX)
+        rig_record["rig"] = plan.rig
+    elif "rig" in rig_record:
+        clear_bake(rig_record["rig"])
+        del rig_record["rig"]
+
+
+def _install_action(obj, action, name: str, start_matrix: np.ndarray | None = None) -> None:
+    record = obj.get(RECORD_PROPERTY)
+    current, current_slot = keyframes.assigned_action(obj)
+    old = record.get("action") if record is not None else None
+    if record is None or current != old:
+        # First bake, or another action was assigned since the last bake:
+        # that one is what the object goes back to.
+        values = {"previous_slot": current_slot,
+                  "made_animation_data": int(obj.animation_data is None)}
+        if current is not None:
+            values["previous_action"] = current
+        if record is not None:
+            values["made_animation_data"] = int(record.get("made_animation_data", 0))
+            if record.get("start_matrix") is not None:
+                values["start_matrix"] = list(record["start_matrix"])
+        obj[RECORD_PROPERTY] = values
+        record = obj[RECORD_PROPERTY]
+    if start_matrix is not None and record.get("start_matrix") is None:
+        record["start_matrix"] = [float(v) for v in start_matrix.ravel()]
+    keyframes.assign_action(obj, action, keyframes.own_slot(action))
+    record["action"] = action
+    if old is not None and old.users == 0:
+        bpy.data.actions.remove(old)
+    action.name = name
+
+
+def clear_bake(obj: bpy.types.Object) -> bool:
+    """Remove what LifeFish baked on ``obj`` (and its rig); False if nothing.
+
+    The object gets back the action (and slot) it had before its first bake;
+    LifeFish's actions are deleted once nothing else uses them.
+    """
+    record = obj.get(RECORD_PROPERTY)
+    if record is None:
+        return False
+    ours = record.get("action")
+    rig = record.get("rig")
+    current, _ = keyframes.assigned_action(obj)
+    if ours is not None and current == ours:
+        keyframes.assign_action(obj, record.get("previous_action"),
+                                record.get("previous_slot", ""))
+    made_animation_data = bool(record.get("made_animation_data", 0))
+    del obj[RECORD_PROPERTY]
+    animation = obj.animation_data
+    if (made_animation_data and animation is not None and animation.action is None
+            and not len(animation.nla_tracks) and not len(animation.drivers)):
+        obj.animation_data_clear()
+    if ours is not None and ours.users == 0:
+        bpy.data.actions.remove(ours)
+    if rig is not None and rig != obj:
+        clear_bake(rig)
+    return True
+
+
+def is_baked(obj: bpy.types.Object) -> bool:
+    """Whether ``obj`` carries a LifeFish bake."""
+    record = obj.get(RECORD_PROPERTY)
+    return record is not None and record.get("action") is not None

@@ -1,0 +1,497 @@
+"""The bake engine (blender/bake.py): placement, non-destructive actions,
+cancel, determinism and input checks.
+
+Most tests write a hand-made Trajectory (``bake(job, trajectory=...)``) so
+the expected world pose of every frame is known exactly; the others run the
+core simulation. Run as a script (``python test_bake_engine.py OUT.npz``)
+it writes the keys of a fixed bake, which the cross-version test compares.
+"""
+
+import dataclasses
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+bpy = pytest.importorskip("bpy")
+from mathutils import Matrix  # noqa: E402
+
+REPO_ROOT = Path(__file__).resolve().parents[2]
+if str(REPO_ROOT) not in sys.path:
+    sys.path.insert(0, str(REPO_ROOT))
+
+from lifefish_addon.blender import bake, keyframes  # noqa: E402
+from lifefish_addon.core import rotations  # noqa: E402
+from lifefish_addon.core.parameters import FishParameters  # noqa: E402
+from lifefish_addon.core.simulation import simulate  # noqa: E402
+from lifefish_addon.core.tank import Tank  # noqa: E402
+from lifefish_addon.core.trajectory import Trajectory  # noqa: E402
+
+TANK = Tank(center_m=(0.0, 0.0, 0.5), size_m=(2.0, 1.2, 1.0))
+TOLERANCE = 1e-4
+
+
+@pytest.fixture(autouse=True)
+def empty_scene():
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    scene = bpy.context.scene
+    scene.render.fps = 24
+    scene.frame_start, scene.frame_end = 1, 48
+
+
+# --- scene building -------------------------------------------------------------
+
+def link(obj):
+    bpy.context.scene.collection.objects.link(obj)
+    return obj
+
+
+def new_armature(name, location=(0.0, 0.0, 0.5), bone_mode='QUATERNION'):
+    """An armature with a spine and a caudal fin bone along -Y."""
+    data = bpy.data.armatures.new(name)
+    rig = link(bpy.data.objects.new(name, data))
+    rig.location = location
+    bpy.context.view_layer.objects.active = rig
+    bpy.ops.object.mode_set(mode='EDIT')
+    spine = data.edit_bones.new("spine")
+    spine.head, spine.tail = (0.0, -0.02, 0.0), (0.0, 0.02, 0.0)
+    fin = data.edit_bones.new("caudal fin")
+    fin.head, fin.tail = (0.0, 0.02, 0.0), (0.0, 0.04, 0.0)
+    fin.parent = spine
+    bpy.ops.object.mode_set(mode='OBJECT')
+    rig.pose.bones["caudal fin"].rotation_mode = bone_mode
+    return rig
+
+
+def new_mesh_with_rig(name, location=(0.1, -0.1, 0.4)):
+    """A mesh fish with its armature parented under it."""
+    mesh = bpy.data.meshes.new(name)
+    mesh.from_pydata([(0, -0.03, 0), (0, 0.04, 0), (0.01, 0, 0.01)], [], [(0, 1, 2)])
+    fish = link(bpy.data.objects.new(name, mesh))
+    fish.location = location
+    rig = new_armature(name + " rig", location=(0.0, 0.0, 0.0))
+    rig.parent = fish
+    modifier = fish.modifiers.new("Armature", 'ARMATURE')
+    modifier.object = rig
+    return fish, rig
+
+
+def new_empty(name, location=(0.0, 0.0, 0.5)):
+    obj = link(bpy.data.objects.new(name, None))
+    obj.location = location
+    return obj
+
+
+def spec_for(obj, rig=None, fin_bone="caudal fin", seed=1, **axes):
+    return bake.FishBakeSpec(obj=obj, parameters=FishParameters(), seed=seed,
+                             armature=rig, fin_bone=fin_bone, **axes)
+
+
+def job_for(specs, frame_start=1, frame_end=48, fps=24.0):
+    return bake.BakeJob(fish=list(specs), tank=TANK, food_positions_m=np.zeros((0, 3)),
+                        frame_start=frame_start, frame_end=frame_end, fps=fps)
+
+
+def hand_trajectory(fish_count, sample_count, fps=24.0, seed=0, turns=1.0):
+    """A smooth made-up trajectory: loops in the tank, yawing ``turns`` full
+    turns, with pitch and roll, and a beating fin."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(sample_count) / fps
+    phase = rng.uniform(0, 2 * np.pi, size=(fish_count, 1))
+    s = np.linspace(0.0, 1.0, sample_count)[None, :]
+    position = np.stack((0.6 * np.cos(2 * np.pi * s + phase),
+                         0.3 * np.sin(2 * np.pi * s + phase),
+                         0.5 + 0.2 * np.sin(4 * np.pi * s + phase)), axis=-1)
+    yaw = rotations.quaternion_from_axis_angle([0, 0, 1.0], 2 * np.pi * turns * s + phase)
+    pitch = rotations.quaternion_from_axis_angle([0, 1.0, 0], 0.5 * np.sin(6 * np.pi * s))
+    roll = rotations.quaternion_from_axis_angle([1.0, 0, 0], 0.3 * np.sin(10 * np.pi * s))
+    quaternion = rotations.quaternion_continuity(rotations.quaternion_multiply(
+        rotations.quaternion_multiply(yaw, pitch), roll))
+    fin_angle = 0.4 * np.sin(2 * np.pi * 3.0 * t[None, :] + phase)
+    zeros = np.zeros((fish_count, sample_count))
+    return Trajectory(
+        time=t, position=position, quaternion=quaternion,
+        velocity=np.gradient(position, axis=1) * fps, fin_phase=zeros, fin_angle=fin_angle,
+        module=zeros.astype(np.int64), swimming_mode=zeros.astype(np.int64),
+        body_length=np.full(fish_count, 0.06), fish_seed=np.arange(fish_count, dtype=np.uint64),
+        fps=fps, seed=0, time_step_s=1 / 240, tank_center=np.array(TANK.center_m),
+        tank_size=np.array(TANK.size_m), decision_fish=np.zeros(0, np.int64),
+        decision_time=np.zeros(0), decision_from=np.zeros(0, np.int64),
+        decision_to=np.zeros(0, np.int64), decision_mode=np.zeros(0, np.int64))
+
+
+# --- checks ------------------------------------------------------------------------
+
+def world_rotation(obj):
+    matrix = np.array(obj.matrix_world)[:3, :3]
+    return matrix / np.linalg.norm(matrix, axis=0, keepdims=True)
+
+
+def assert_placed(job, trajectory, frames=None):
+    """frame_set(f) puts every fish and fin where the trajectory says."""
+    scene = bpy.context.scene
+    frames = frames if frames is not None else range(job.frame_start, job.frame_end + 1, 5)
+    for frame in list(frames) + [job.frame_end]:
+        scene.frame_set(frame)
+        k = frame - job.frame_start
+        for index, spec in enumerate(job.fish):
+            obj = spec.obj
+            np.testing.assert_allclose(np.array(obj.matrix_world)[:3, 3],
+                                       trajectory.position[index, k], atol=TOLERANCE)
+            expected = (rotations.quaternion_to_matrix(trajectory.quaternion[index, k])
+                        @ rotations.axis_basis(spec.forward_axis, spec.up_axis))
+            np.testing.assert_allclose(world_rotation(obj), expected, atol=TOLERANCE)
+            if spec.fin_bone:
+                rig = spec.armature or obj
+                bone = rig.pose.bones[spec.fin_bone]
+                axis = rotations.axis_vector(spec.fin_axis)
+                fin = rotations.quaternion_to_matrix(rotations.quaternion_from_axis_angle(
+                    axis, trajectory.fin_angle[index, k]))
+                np.testing.assert_allclose(np.array(bone.matrix_basis)[:3, :3], fin,
+                                           atol=TOLERANCE)
+
+
+def action_keys(action):
+    """{(data_path, index): (frames, values)} of every F-curve of an action."""
+    return {(fc.data_path, fc.array_index): keyframes.read_fcurve(fc)
+            for fc in keyframes.fcurves_of(action)}
+
+
+def snapshot():
+    """Everything a failed or cancelled bake must leave as it was."""
+    actions = {action.name: {key: (f.tobytes(), v.tobytes())
+                             for key, (f, v) in action_keys(action).items()}
+               for action in bpy.data.actions}
+    objects = {}
+    for obj in bpy.data.objects:
+        action, slot = keyframes.assigned_action(obj)
+        objects[obj.name] = (action.name if action else None, slot,
+                             sorted(obj.keys()), obj.animation_data is not None,
+                             np.array(obj.matrix_basis).tobytes())
+    return actions, objects
+
+
+# --- placement ----------------------------------------------------------------------
+
+@pytest.mark.parametrize("rotation_mode, bone_mode, forward, up, fin_axis", [
+    ('QUATERNION', 'QUATERNION', "-Y", "Z", "X"),
+    ('XYZ', 'XYZ', "-Y", "Z", "Z"),
+    ('ZXY', 'QUATERNION', "X", "Z", "Y"),
+    ('YZX', 'AXIS_ANGLE', "-Y", "Z", "X"),
+    ('AXIS_ANGLE', 'ZYX', "X", "-Z", "Z"),
+])
+def test_armature_fish_is_placed_exactly(rotation_mode, bone_mode, forward, up, fin_axis):
+    rig = new_armature("Fish", bone_mode=bone_mode)
+    rig.rotation_mode = rotation_mode
+    rig.scale = (1.5, 0.5, 2.0)
+    spec = spec_for(rig, rig, forward_axis=forward, up_axis=up, fin_axis=fin_axis)
+    job = job_for([spec])
+    trajectory = hand_trajectory(1, job.frame_count, turns=2.5)
+    result = bake.bake(job, trajectory=trajectory)
+    assert result.fish_names == ("Fish",)
+    assert rig.animation_data.action.name == "Fish_LifeFish"
+    rotation_channels = 4 if rotation_mode in ('QUATERNION', 'AXIS_ANGLE') else 3
+    fin_channels = 3 if bone_mode in rotations.EULER_ORDERS else 4
+    assert result.keys_written == (3 + rotation_channels + fin_channels) * job.frame_count
+    assert_placed(job, trajectory)
+    np.testing.assert_allclose(np.array(rig.scale), [1.5, 0.5, 2.0])
+
+
+def test_mesh_with_separate_armature_gets_two_actions():
+    fish, rig = new_mesh_with_rig("Mesh fish")
+    fish.rotation_mode = 'QUATERNION'
+    spec = spec_for(fish, rig, forward_axis="X")
+    job = job_for([spec])
+    trajectory = hand_trajectory(1, job.frame_count, seed=3)
+    result = bake.bake(job, trajectory=trajectory)
+    assert fish.animation_data.action.name == "Mesh fish_LifeFish"
+    assert rig.animation_data.action.name == "Mesh fish_LifeFish_rig"
+    assert set(result.action_names) == {"Mesh fish_LifeFish", "Mesh fish_LifeFish_rig"}
+    fish_paths = {path for path, _ in action_keys(fish.animation_data.action)}
+    rig_paths = {path for path, _ in action_keys(rig.animation_data.action)}
+    assert fish_paths == {"location", "rotation_quaternion"}
+    assert rig_paths == {'pose.bones["caudal fin"].rotation_quaternion'}
+    assert_placed(job, trajectory)
+    assert bake.is_baked(fish) and bake.is_baked(rig)
+    assert bake.clear_bake(fish)
+    assert not bake.is_baked(rig) and rig.animation_data is None
+    assert "Mesh fish_LifeFish_rig" not in bpy.data.actions
+
+
+def test_fish_without_fin_bone_still_moves():
+    fish = new_empty("Plain")
+    job = job_for([spec_for(fish, fin_bone="")])
+    trajectory = hand_trajectory(1, job.frame_count)
+    result = bake.bake(job, trajectory=trajectory)
+    assert result.keys_written == 6 * job.frame_count
+    assert_placed(job, trajectory)
+
+
+def test_parented_fish_with_delta_transforms_is_placed_in_the_world():
+    parent = new_empty("Parent", location=(0.3, -0.2, 0.1))
+    parent.rotation_euler = (0.2, -0.4, 1.1)
+    parent.scale = (2.0, 2.0, 2.0)
+    fish = new_armature("Child", location=(0.0, 0.0, 0.0))
+    fish.rotation_mode = 'YXZ'
+    fish.parent = parent
+    fish.matrix_parent_inverse = Matrix(np.linalg.inv(np.array(parent.matrix_basis)).tolist())
+    fish.location = (0.1, 0.2, 0.3)
+    fish.delta_location = (0.05, 0.0, -0.02)
+    fish.delta_rotation_euler = (0.0, 0.3, -0.2)
+    fish.scale = (0.7, 0.7, 1.3)
+    job = job_for([spec_for(fish, fish)])
+    trajectory = hand_trajectory(1, job.frame_count, seed=5)
+    bake.bake(job, trajectory=trajectory)
+    assert_placed(job, trajectory)
+
+
+def test_euler_keys_are_continuous_over_many_turns():
+    fish = new_empty("Spinner")
+    fish.rotation_mode = 'XYZ'
+    job = job_for([spec_for(fish, fin_bone="")], frame_end=400)
+    trajectory = hand_trajectory(1, job.frame_count, turns=6.0)
+    bake.bake(job, trajectory=trajectory)
+    keys = action_keys(fish.animation_data.action)
+    for index in range(3):
+        _, values = keys[("rotation_euler", index)]
+        assert np.abs(np.diff(values)).max() < 0.5
+    assert keys[("rotation_euler", 2)][1][-1] - keys[("rotation_euler", 2)][1][0] > 10.0
+    assert_placed(job, trajectory, frames=range(1, 401, 37))
+
+
+# --- non-destructive ---------------------------------------------------------------
+
+def give_previous_action(obj, name="Swim by hand"):
+    action = keyframes.new_action_for(obj, name)
+    keyframes.write_fcurve(keyframes.fcurve_for(action, obj, "location", 0),
+                           np.array([1.0, 48.0]), np.array([-0.5, 0.5]))
+    return action
+
+
+def test_previous_action_is_kept_restored_and_rebake_does_not_stack():
+    fish = new_armature("Fish")
+    previous = give_previous_action(fish)
+    previous_keys = action_keys(previous)
+    previous_slot = keyframes.assigned_action(fish)[1]
+    job = job_for([spec_for(fish, fish)])
+    bake.bake(job, trajectory=hand_trajectory(1, job.frame_count))
+    assert fish.animation_data.action.name == "Fish_LifeFish"
+    assert previous.name in bpy.data.actions
+    bake.bake(job, trajectory=hand_trajectory(1, job.frame_count, seed=8))
+    lifefish_actions = [a.name for a in bpy.data.actions if "LifeFish" in a.name]
+    assert lifefish_actions == ["Fish_LifeFish"]
+    assert_placed(job, hand_trajectory(1, job.frame_count, seed=8))
+    assert {k: (f.tolist(), v.tolist()) for k, (f, v) in action_keys(previous).items()} == \
+        {k: (f.tolist(), v.tolist()) for k, (f, v) in previous_keys.items()}
+    assert bake.clear_bake(fish)
+    assert keyframes.assigned_action(fish) == (previous, previous_slot)
+    assert [a.name for a in bpy.data.actions] == ["Swim by hand"]
+    assert not bake.is_baked(fish) and bake.RECORD_PROPERTY not in fish
+    bpy.context.scene.frame_set(48)
+    assert fish.location.x == pytest.approx(0.5)
+    assert not bake.clear_bake(fish)
+
+
+def test_clear_bake_of_a_fish_with_no_previous_animation_removes_everything():
+    fish = new_empty("Fresh")
+    before = snapshot()
+    job = job_for([spec_for(fish, fin_bone="")])
+    bake.bake(job, trajectory=hand_trajectory(1, job.frame_count))
+    assert bake.is_baked(fish)
+    assert bake.clear_bake(fish)
+    assert fish.animation_data is None
+    # matrix_basis is whatever the last evaluated frame left; compare the rest.
+    after = snapshot()
+    assert after[0] == before[0]
+    assert {k: v[:4] for k, v in after[1].items()} == {k: v[:4] for k, v in before[1].items()}
+
+
+def test_another_action_assigned_after_a_bake_becomes_the_one_to_restore():
+    fish = new_empty("Fickle")
+    job = job_for([spec_for(fish, fin_bone="")])
+    bake.bake(job, trajectory=hand_trajectory(1, job.frame_count))
+    later = give_previous_action(fish, "Assigned later")
+    bake.bake(job, trajectory=hand_trajectory(1, job.frame_count))
+    assert [a.name for a in bpy.data.actions if "LifeFish" in a.name] == ["Fickle_LifeFish"]
+    bake.clear_bake(fish)
+    assert keyframes.assigned_action(fish)[0] == later
+
+
+def test_cancel_leaves_everything_as_it_was():
+    fish = new_armature("Fish")
+    give_previous_action(fish)
+    other = new_empty("Other", location=(0.2, 0.1, 0.4))
+    job = job_for([spec_for(fish, fish), spec_for(other, fin_bone="")])
+    bake.bake(job, trajectory=hand_trajectory(2, job.frame_count))
+    before = snapshot()
+    run = bake.BakeRun(job, trajectory=hand_trajectory(2, job.frame_count, seed=4),
+                       step_seconds=0.0)
+    run.step()
+    assert 0.0 < run.progress < 1.0 and len(bpy.data.actions) > len(before[0])
+    run.cancel()
+    assert snapshot() == before
+    with pytest.raises(bake.BakeError, match="cancelled"):
+        run.step()
+
+
+def test_cancel_during_simulation_and_modal_steps_to_the_end():
+    fish = new_empty("Fish")
+    job = job_for([spec_for(fish, fin_bone="")], frame_end=120)
+    before = snapshot()
+    run = bake.BakeRun(job, step_seconds=0.0)
+    run.step()
+    assert run.phase == "simulating"
+    run.cancel()
+    assert snapshot() == before
+    run = bake.BakeRun(job, step_seconds=0.0)
+    fractions = []
+    while not run.done:
+        fractions.append(run.step())
+    assert fractions == sorted(fractions) and fractions[-1] == 1.0
+    result = run.finish()
+    assert bake.is_baked(fish) and result.keys_written == 6 * job.frame_count
+
+
+# --- simulation -------------------------------------------------------------------
+
+def test_full_bake_starts_where_the_artist_put_the_fish_and_matches_the_core():
+    rig = new_armature("Fish", location=(0.3, -0.2, 0.6))
+    rig.rotation_mode = 'XYZ'
+    rig.rotation_euler = (0.0, 0.0, 0.7)
+    spec = spec_for(rig, rig, seed=11)
+    job = job_for([spec], frame_start=10, frame_end=130)
+    messages = []
+    result = bake.bake(job, progress=lambda fraction, message: messages.append(
+        (fraction, message)))
+    assert messages[-1][0] == 1.0 and "Baked 1 fish" in messages[-1][1]
+    assert [f for f, _ in messages] == sorted(f for f, _ in messages)
+    trajectory = result.trajectory
+    assert trajectory.sample_count == job.frame_count
+    np.testing.assert_allclose(trajectory.position[0, 0], [0.3, -0.2, 0.6], atol=1e-12)
+    forward_world = rotations.quaternion_to_matrix(trajectory.quaternion[0, 0])[:, 0]
+    np.testing.assert_allclose(forward_world, [np.sin(0.7), -np.cos(0.7), 0.0], atol=1e-9)
+    expected = simulate([spec.parameters], [11], TANK, job.duration_s, 24.0,
+                        initial_position_m=[[0.3, -0.2, 0.6]],
+                        initial_yaw_rad=[0.7 - np.pi / 2], initial_pitch_rad=[0.0], seed=11)
+    np.testing.assert_allclose(trajectory.position, expected.position, atol=1e-9)
+    assert_placed(job, trajectory, frames=range(10, 131, 11))
+
+
+def bake_keys_of_fixed_job():
+    """The key arrays of a fixed two-fish bake, by action and channel."""
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    rig = new_armature("Fish A", location=(0.2, 0.1, 0.5))
+    fish, _ = new_mesh_with_rig("Fish B")
+    fish.rotation_mode = 'ZYX'
+    job = job_for([spec_for(rig, rig, seed=3), spec_for(fish, fish.children[0], seed=4)],
+                  frame_end=96)
+    bake.bake(job)
+    return {f"{action.name}|{path}|{index}": np.stack(values)
+            for action in bpy.data.actions
+            for (path, index), values in action_keys(action).items()}
+
+
+def test_same_job_twice_gives_identical_keys():
+    first = bake_keys_of_fixed_job()
+    second = bake_keys_of_fixed_job()
+    assert first.keys() == second.keys() and len(first) == 2 * (3 + 3 + 4)
+    for name in first:
+        np.testing.assert_array_equal(first[name], second[name])
+
+
+def other_blender_environments():
+    here = Path(sys.prefix).resolve()
+    return [python for python in sorted(REPO_ROOT.glob(".venvs/bpy-*/bin/python"))
+            if python.parents[1].resolve() != here]
+
+
+def test_keys_are_identical_on_every_installed_blender(tmp_path):
+    others = other_blender_environments()
+    if not others:
+        pytest.skip("no other bpy environment in .venvs to compare with")
+    mine = bake_keys_of_fixed_job()
+    for python in others:
+        output = tmp_path / f"{python.parents[1].name}.npz"
+        subprocess.run([str(python), __file__, str(output)], check=True, cwd=REPO_ROOT,
+                       capture_output=True, timeout=300)
+        with np.load(output) as theirs:
+            assert sorted(theirs.files) == sorted(mine), python
+            for name in mine:
+                np.testing.assert_array_equal(theirs[name], mine[name], err_msg=str(python))
+
+
+# --- bad input ------------------------------------------------------------------------
+
+def scene_for_errors():
+    rig = new_armature("Fish")
+    give_previous_action(rig)
+    other = new_empty("Other", location=(0.1, 0.1, 0.3))
+    return rig, other
+
+
+def invalid_parameters():
+    return dataclasses.replace(FishParameters(), mass_kg=-1.0)
+
+
+def bad_jobs():
+    rig, other = scene_for_errors()
+    stranger = bpy.data.objects.new("Stranger", None)
+    outside = new_empty("Outside", location=(5.0, 0.0, 0.5))
+    lamp = link(bpy.data.objects.new("Lamp", bpy.data.lights.new("Lamp", 'POINT')))
+    mover = new_empty("Mover", location=(0.0, 0.0, 0.5))
+    child = new_empty("Child", location=(0.0, 0.0, 0.0))
+    child.parent = mover
+    give_previous_action(mover, "Mover moves")
+    loose_rig = new_armature("Loose rig")
+    good = spec_for(rig, rig)
+    return [
+        (job_for([]), "no fish to bake"),
+        (job_for([good], frame_start=20, frame_end=10), "frame range 20-10 is inverted"),
+        (job_for([good], frame_start=5, frame_end=5), "frame range 5-5 is empty"),
+        (job_for([good], fps=0.0), "frame rate must be a positive number"),
+        (job_for([spec_for(rig, rig, fin_bone="tail")]), "armature 'Fish' has no bone 'tail'"),
+        (job_for([spec_for(other, fin_bone="fin")]), "fin bone 'fin' given but no armature"),
+        (job_for([good, spec_for(stranger, fin_bone="")]), "'Stranger' is not in the scene"),
+        (job_for([spec_for(outside, fin_bone="")]), "fish 'Outside' is outside the tank"),
+        (job_for([dataclasses.replace(good, parameters=invalid_parameters())]),
+         "fish 'Fish': mass_kg: must be greater than 0"),
+        (job_for([good, spec_for(rig, rig)]), "fish 'Fish' is listed twice"),
+        (job_for([spec_for(other, lamp)]), "'Lamp' is not an armature"),
+        (job_for([spec_for(child, fin_bone="")]), "its parent 'Mover' is animated"),
+        (job_for([spec_for(other, loose_rig)]), "armature 'Loose rig' does not move with it"),
+        (job_for([spec_for(other, fin_bone="", forward_axis="Z", up_axis="-Z")]),
+         "must be perpendicular"),
+        (job_for([spec_for(rig, rig, fin_axis="W")]), "fin axis must be X, Y or Z"),
+        (bake.BakeJob(fish=[good], tank=Tank(size_m=(1.0, 0.0, 1.0)), frame_start=1,
+                      frame_end=10), "tank: size must be positive"),
+    ]
+
+
+def test_each_bad_input_names_the_problem_and_changes_nothing():
+    jobs = bad_jobs()
+    before = snapshot()
+    for job, message in jobs:
+        with pytest.raises(bake.BakeError, match=message.replace("(", r"\(")):
+            bake.validate_job(job)
+        with pytest.raises(bake.BakeError, match=message.replace("(", r"\(")):
+            bake.bake(job)
+        assert snapshot() == before, message
+
+
+def test_constrained_fish_and_wrong_trajectory_are_refused():
+    fish = new_empty("Held")
+    fish.constraints.new('COPY_LOCATION')
+    with pytest.raises(bake.BakeError, match="constraints"):
+        bake.validate_job(job_for([spec_for(fish, fin_bone="")]))
+    free = new_empty("Free")
+    job = job_for([spec_for(free, fin_bone="")])
+    with pytest.raises(bake.BakeError, match="one sample per frame"):
+        bake.bake(job, trajectory=hand_trajectory(1, job.frame_count - 1))
+    assert free.animation_data is None
+
+
+if __name__ == "__main__":
+    keys = bake_keys_of_fixed_job()
+    np.savez(sys.argv[1], **keys)
