@@ -179,5 +179,6 @@ def job_from_scene(scene, objects=None, preset=None, seed=None, frames=None):
         raise bake.BakeError(f"the scene's frame rate {fps:g} is not positive")
     job = bake.BakeJob(fish=specs, tank=tank,
                        food_positions_m=food_positions(settings),
-                       frame_start=frame_start, frame_end=frame_end, fps=fps)
+                       frame_start=frame_start, frame_end=frame_end, fps=fps,
+                       scene=scene)
     return job, notes

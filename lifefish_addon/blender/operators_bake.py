@@ -3,7 +3,8 @@
 In the UI the bake is modal: a timer advances a :class:`bake.BakeRun` one
 chunk at a time, the window shows the progress and ESC cancels, leaving the
 scene as it was. Called from a script or headless (``bpy.app.background``,
-where timers never fire) the bake runs synchronously and prints progress.
+where timers never fire) the bake runs synchronously (``bake.bake`` prints
+progress lines in background mode).
 """
 
 import time
@@ -33,10 +34,6 @@ def record_bake(scene, result):
     scene.lifefish.last_bake = f"{result.summary()} ({stamp})"
 
 
-def print_progress(fraction):
-    print(f"LifeFish bake: {100.0 * fraction:5.1f} %", flush=True)
-
-
 class LIFEFISH_OT_bake(bpy.types.Operator):
     """Simulate the listed fish and key their motion and caudal fin on every
     frame of the range, into their own LifeFish actions"""
@@ -53,7 +50,7 @@ class LIFEFISH_OT_bake(bpy.types.Operator):
             job, notes = prepare_job(context.scene)
             for note in notes:
                 self.report({'INFO'}, note)
-            result = bake.bake(job, progress=print_progress)
+            result = bake.bake(job)
         except _INPUT_ERRORS as error:
             self.report({'ERROR'}, str(error))
             return {'CANCELLED'}

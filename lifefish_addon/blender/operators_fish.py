@@ -26,7 +26,8 @@ def add_fish(settings, obj, seed=None, parameters=None, preset=""):
 
 
 class LIFEFISH_OT_fish_add(bpy.types.Operator):
-    """Add the selected objects to the LifeFish list (each with a new seed)"""
+    """Add the selected objects to the LifeFish list (each with a new seed;
+    a mesh that is the child of its armature is added as that armature)"""
 
     bl_idname = "lifefish.fish_add"
     bl_label = "Add Selected Fish"
@@ -39,12 +40,17 @@ class LIFEFISH_OT_fish_add(bpy.types.Operator):
             self.report({'ERROR'}, "Select the objects to add as fish")
             return {'CANCELLED'}
         listed = {item.object.name for item in settings.fish if item.object}
-        # An armature that deforms a selected mesh moves with that fish.
-        driving = {properties.find_armature(obj).name for obj in selected
-                   if obj.type != 'ARMATURE' and properties.find_armature(obj)}
+        candidates = []
+        for obj in selected:
+            fish = properties.fish_object(obj)
+            if fish not in candidates:
+                candidates.append(fish)
+        # An armature that deforms another selected fish is that fish's rig.
+        riders = {properties.find_armature(obj).name for obj in candidates
+                  if obj.type != 'ARMATURE' and properties.find_armature(obj)}
         tank = settings.tank_object
-        new = [obj for obj in selected
-               if obj.name not in listed and obj.name not in driving
+        new = [obj for obj in candidates
+               if obj.name not in listed and obj.name not in riders
                and obj != tank]
         if not new:
             self.report({'ERROR'},
@@ -89,13 +95,14 @@ class LIFEFISH_OT_fish_select(bpy.types.Operator):
 
     def execute(self, context):
         obj = context.scene.lifefish.active_fish.object
-        if obj.name not in context.view_layer.objects:
+        for other in context.selected_objects:
+            other.select_set(False)
+        try:
+            obj.select_set(True)
+        except RuntimeError:
             self.report({'ERROR'},
                         f"'{obj.name}' is not in the current view layer")
             return {'CANCELLED'}
-        for other in context.view_layer.objects:
-            other.select_set(False)
-        obj.select_set(True)
         context.view_layer.objects.active = obj
         return {'FINISHED'}
 

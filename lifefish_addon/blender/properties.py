@@ -233,6 +233,20 @@ def find_armature(obj):
     return None
 
 
+def fish_object(obj):
+    """The object a bake moves for ``obj``: the armature when ``obj`` is a
+    mesh parented (at any depth) under the armature that deforms it, since
+    that mesh moves with its armature; otherwise ``obj`` itself."""
+    armature = find_armature(obj)
+    if armature is not None and armature != obj:
+        ancestor = obj.parent
+        while ancestor is not None:
+            if ancestor == armature:
+                return armature
+            ancestor = ancestor.parent
+    return obj
+
+
 _FIN_BONE_HINTS = ("caudal", "fin", "tail")
 
 

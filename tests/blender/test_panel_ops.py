@@ -1,0 +1,312 @@
+"""The sidebar panels, the fish list, the parameters and the preset operators."""
+
+from pathlib import Path
+
+import bpy
+import pytest
+
+from conftest import addon_module
+from layout_check import draw, draw_list_item
+
+EXPECTED_PANELS = ("Aquarium", "Fish", "Behaviour", "Physics and Fin", "Bake")
+
+
+def lifefish_panels():
+    return [getattr(bpy.types, name) for name in dir(bpy.types)
+            if name.startswith("LIFEFISH_PT_")]
+
+
+def new_mesh_object(scene, name, location=(0.0, 0.0, 0.25)):
+    obj = bpy.data.objects.new(name, bpy.data.meshes.new(name))
+    scene.collection.objects.link(obj)
+    obj.location = location
+    return obj
+
+
+def new_armature(scene, name, bone_names):
+    data = bpy.data.armatures.new(name)
+    rig = bpy.data.objects.new(name, data)
+    scene.collection.objects.link(rig)
+    bpy.context.view_layer.objects.active = rig
+    bpy.ops.object.mode_set(mode='EDIT')
+    for index, bone_name in enumerate(bone_names):
+        bone = data.edit_bones.new(bone_name)
+        bone.head = (0.0, 0.02 * index, 0.0)
+        bone.tail = (0.0, 0.02 * (index + 1), 0.0)
+    bpy.ops.object.mode_set(mode='OBJECT')
+    return rig
+
+
+def select_only(*objects):
+    for obj in bpy.context.scene.objects:
+        obj.select_set(obj in objects)
+
+
+def add_fish(scene, *objects):
+    select_only(*objects)
+    assert bpy.ops.lifefish.fish_add() == {'FINISHED'}
+    return scene.lifefish.fish
+
+
+def draw_everything(calls=None):
+    """Every panel (header preset menus too), list and menu, drawn once."""
+    calls = [] if calls is None else calls
+    for panel in lifefish_panels():
+        if hasattr(panel, "poll") and not panel.poll(bpy.context):
+            continue
+        calls += draw(panel)
+        if hasattr(panel, "draw_header_preset"):
+            calls += draw(panel, "draw_header_preset")
+    for name in ("LIFEFISH_MT_presets", "LIFEFISH_MT_presets_delete"):
+        calls += draw(getattr(bpy.types, name))
+    settings = bpy.context.scene.lifefish
+    for index, item in enumerate(settings.fish):
+        calls += draw_list_item(bpy.types.LIFEFISH_UL_fish, settings, item,
+                                index)
+    return calls
+
+
+# --- panels ------------------------------------------------------------------
+
+def test_panels_live_in_the_lifefish_sidebar_tab(scene):
+    panels = lifefish_panels()
+    for panel in panels:
+        assert panel.bl_space_type == 'VIEW_3D'
+        assert panel.bl_region_type == 'UI'
+        assert panel.bl_category == "LifeFish"
+    top = {panel.bl_label for panel in panels
+           if not getattr(panel, "bl_parent_id", "")}
+    assert set(EXPECTED_PANELS) <= top
+    groups = [panel for panel in panels
+              if getattr(panel, "bl_parent_id", "") == "LIFEFISH_PT_physics"]
+    assert {panel.bl_label for panel in groups} >= {"Force", "Drag", "Fin"}
+
+
+def test_panels_draw_with_an_empty_fish_list(scene):
+    calls = draw_everything()
+    texts = [call.text for call in calls if call.function == "label"]
+    assert any("add fish" in text for text in texts)
+
+
+def test_every_parameter_is_shown_for_the_active_fish(scene):
+    add_fish(scene, new_mesh_object(scene, "Fish"))
+    drawn = {call.property for call in draw_everything()
+             if call.function == "prop"
+             and call.data.bl_rna.identifier == "LIFEFISH_PG_parameters"}
+    rna = addon_module("blender.properties").LIFEFISH_PG_parameters.bl_rna
+    every = set(rna.properties.keys())
+    assert every - drawn == {"rna_type", "name"}
+
+
+def test_fin_bone_is_picked_from_the_armature_bones(scene):
+    rig = new_armature(scene, "Rig", ["spine", "tail"])
+    body = new_mesh_object(scene, "Body")
+    body.modifiers.new("Armature", 'ARMATURE').object = rig
+    rig.parent = body
+    fish = add_fish(scene, body)[0]
+    searches = [call for call in draw(bpy.types.LIFEFISH_PT_fish)
+                if call.function == "prop_search"]
+    assert [(c.property, c.search_data, c.search_property)
+            for c in searches] == [("fin_bone", rig.data, "bones")]
+    assert fish.armature == rig
+
+
+def test_a_row_not_summing_to_one_is_flagged(scene):
+    fish = add_fish(scene, new_mesh_object(scene, "Fish"))[0]
+
+    def error_labels():
+        return [call for call in draw(bpy.types.LIFEFISH_PT_behaviour)
+                if call.function == "label" and call.icon == 'ERROR']
+
+    assert error_labels() == []
+    fish.parameters.free_transition_row1 = (0.5, 0.5, 0.5, 0.5)
+    flagged = error_labels()
+    row_labels = [call for call in flagged if call.text == "2.000"]
+    assert len(row_labels) == 1 and row_labels[0].layout.alerted()
+    assert any("does not sum to 1" in call.text for call in flagged)
+
+
+# --- fish list ---------------------------------------------------------------
+
+def test_fish_add_takes_the_selected_objects_with_their_rigs(scene):
+    # A mesh with its armature parented under it: the mesh is the fish.
+    rig = new_armature(scene, "Rig", ["spine", "caudal_fin"])
+    body = new_mesh_object(scene, "Body")
+    body.modifiers.new("Armature", 'ARMATURE').object = rig
+    rig.parent = body
+    # A mesh parented to its armature: the armature is the fish.
+    child_rig = new_armature(scene, "Carp Rig", ["spine", "Tail"])
+    carp = new_mesh_object(scene, "Carp")
+    carp.modifiers.new("Armature", 'ARMATURE').object = child_rig
+    carp.parent = child_rig
+    other = new_mesh_object(scene, "Other")
+    fish = add_fish(scene, body, rig, carp, other)
+    assert [item.object.name for item in fish] == ["Body", "Carp Rig",
+                                                   "Other"]
+    assert fish[0].armature == rig and fish[0].fin_bone == "caudal_fin"
+    assert fish[1].armature == child_rig and fish[1].fin_bone == "Tail"
+    assert fish[2].armature is None and fish[2].fin_bone == ""
+    assert len({item.seed for item in fish}) == 3
+    assert fish[0].forward_axis == '-Y' and fish[0].up_axis == 'Z'
+
+
+def test_fish_add_refuses_nothing_selected_and_duplicates(scene):
+    obj = new_mesh_object(scene, "Fish")
+    select_only()
+    with pytest.raises(RuntimeError, match="Select the objects"):
+        bpy.ops.lifefish.fish_add()
+    assert len(scene.lifefish.fish) == 0
+    add_fish(scene, obj)
+    select_only(obj)
+    with pytest.raises(RuntimeError, match="already in the fish list"):
+        bpy.ops.lifefish.fish_add()
+    assert len(scene.lifefish.fish) == 1
+
+
+def test_fish_select_and_remove(scene):
+    first, second = (new_mesh_object(scene, "A"), new_mesh_object(scene, "B"))
+    add_fish(scene, first, second)
+    select_only()
+    scene.lifefish.fish_index = 0
+    assert bpy.ops.lifefish.fish_select() == {'FINISHED'}
+    assert first.select_get() and not second.select_get()
+    assert bpy.context.view_layer.objects.active == first
+    assert bpy.ops.lifefish.fish_remove() == {'FINISHED'}
+    assert [item.object.name for item in scene.lifefish.fish] == ["B"]
+
+
+def test_normalize_rows_fixes_a_bad_row(scene):
+    parameters = addon_module("core.parameters")
+    fish = add_fish(scene, new_mesh_object(scene, "Fish"))[0]
+    fish.parameters.target_transition_row2 = (0.9, 0.0, 0.6, 0.5)
+    with pytest.raises(parameters.ParameterError,
+                       match=r"target_transition: row 2 \(cruise\) sums to 2"):
+        fish.parameters.to_parameters()
+    assert bpy.ops.lifefish.normalize_rows() == {'FINISHED'}
+    assert tuple(fish.parameters.target_transition_row2) == \
+        pytest.approx((0.45, 0.0, 0.3, 0.25))
+    result = fish.parameters.to_parameters()
+    assert result.target_transition[2] == (0.45, 0.0, 0.3, 0.25)
+    assert result.free_transition == parameters.FishParameters().free_transition
+
+
+# --- parameter properties ------------------------------------------------------
+
+def test_parameter_properties_follow_the_core_metadata(installed):
+    parameters = addon_module("core.parameters")
+    rna = addon_module(
+        "blender.properties").LIFEFISH_PG_parameters.bl_rna.properties
+    for spec in parameters.parameter_fields():
+        meta = spec.metadata
+        if spec.name in parameters.matrix_field_names():
+            for row in range(4):
+                assert rna[f"{spec.name}_row{row}"].array_length == 4
+            continue
+        prop = rna[spec.name]
+        assert meta["doc"].rstrip(".") in prop.description
+        if meta["symbol"]:
+            assert f"Paper: {meta['symbol']}" in prop.description
+        if meta["unit"] == "rad":
+            assert prop.subtype == 'ANGLE'
+        if meta["unit"] == "m":
+            assert prop.subtype == 'DISTANCE'
+        if meta["unit"] == "s":
+            assert prop.subtype == 'TIME_ABSOLUTE'
+        if meta["minimum"] is not None and spec.name != "initial_distribution":
+            assert prop.hard_min == pytest.approx(meta["minimum"])
+        if meta["maximum"] is not None and spec.name != "initial_distribution":
+            assert prop.hard_max == pytest.approx(meta["maximum"], rel=1e-6)
+    assert "eq. 18" in rna["fin_max_angle_rad"].description
+    assert "use_fin_phase_coefficient_rad_per_m" in rna.keys()
+
+
+def test_every_shipped_preset_survives_blender_float_storage(scene):
+    presets = addon_module("core.presets")
+    fish = add_fish(scene, new_mesh_object(scene, "Fish"))[0]
+    infos = presets.list_presets()
+    assert infos
+    for info in infos:
+        expected = presets.load_preset(info.name)
+        fish.parameters.from_parameters(expected)
+        assert fish.parameters.to_parameters() == expected, info.name
+
+
+def test_optional_fin_coefficient_is_a_switch_and_a_value(scene):
+    fish = add_fish(scene, new_mesh_object(scene, "Fish"))[0]
+    assert fish.parameters.to_parameters().fin_phase_coefficient_rad_per_m \
+        is None
+    fish.parameters.use_fin_phase_coefficient_rad_per_m = True
+    fish.parameters.fin_phase_coefficient_rad_per_m = 120.0
+    assert fish.parameters.to_parameters().fin_phase_coefficient_rad_per_m \
+        == 120.0
+
+
+# --- presets -----------------------------------------------------------------
+
+def test_preset_apply_to_active_and_to_all(scene):
+    presets = addon_module("core.presets")
+    fish = add_fish(scene, new_mesh_object(scene, "A"), new_mesh_object(scene, "B"))
+    seeds = [item.seed for item in fish]
+    zebrafish = presets.load_preset("zebrafish")
+    goldfish = presets.load_preset("goldfish")
+    scene.lifefish.fish_index = 1
+    assert bpy.ops.lifefish.preset_apply(name="zebrafish") == {'FINISHED'}
+    assert fish[1].parameters.to_parameters() == zebrafish
+    assert fish[0].parameters.to_parameters() != zebrafish
+    assert fish[1].preset == "zebrafish"
+    assert bpy.ops.lifefish.preset_apply(name="goldfish",
+                                         target='ALL') == {'FINISHED'}
+    assert all(item.parameters.to_parameters() == goldfish for item in fish)
+    assert [item.seed for item in fish] == seeds
+
+
+def test_preset_apply_refuses_an_unknown_preset(scene):
+    fish = add_fish(scene, new_mesh_object(scene, "A"))[0]
+    before = fish.parameters.to_parameters()
+    with pytest.raises(RuntimeError, match="no_such_fish"):
+        bpy.ops.lifefish.preset_apply(name="no_such_fish")
+    assert fish.parameters.to_parameters() == before and fish.preset == ""
+
+
+def test_preset_save_load_delete_round_trip(scene):
+    presets = addon_module("core.presets")
+    jobs = addon_module("blender.jobs")
+    user_dir = jobs.user_preset_dir()
+    assert user_dir and "lifefish" in user_dir
+    first, second = add_fish(scene, new_mesh_object(scene, "A"),
+                             new_mesh_object(scene, "B"))
+    first.parameters.body_length_m = 0.0734
+    first.parameters.free_transition_row0 = (0.1, 0.2, 0.3, 0.4)
+    first.parameters.fin_max_angle_rad = 0.37
+    scene.lifefish.fish_index = 0
+    saved = first.parameters.to_parameters()
+    assert bpy.ops.lifefish.preset_save(name="My Tetra",
+                                        description="tweaked") == {'FINISHED'}
+    listed = {info.name: info for info in presets.list_presets(user_dir)}
+    assert listed["My Tetra"].source == "user"
+    assert presets.load_preset("My Tetra", user_dir) == saved
+    drawn = [call.result.values.get("name") for call in draw_everything()
+             if call.function == "operator" and call.result is not None]
+    assert "My Tetra" in drawn
+    scene.lifefish.fish_index = 1
+    assert bpy.ops.lifefish.preset_apply(name="My Tetra") == {'FINISHED'}
+    assert second.parameters.to_parameters() == saved
+    assert bpy.ops.lifefish.preset_delete(name="My Tetra") == {'FINISHED'}
+    assert "My Tetra" not in {i.name for i in presets.list_presets(user_dir)}
+    with pytest.raises(RuntimeError, match="no user preset"):
+        bpy.ops.lifefish.preset_delete(name="My Tetra")
+
+
+def test_a_user_preset_cannot_shadow_a_shipped_one(scene):
+    presets = addon_module("core.presets")
+    jobs = addon_module("blender.jobs")
+    add_fish(scene, new_mesh_object(scene, "A"))
+    user_dir = jobs.user_preset_dir()
+    before = sorted(p.name for p in Path(user_dir).iterdir())
+    with pytest.raises(RuntimeError, match="shadow"):
+        bpy.ops.lifefish.preset_save(name="zebrafish")
+    after = sorted(p.name for p in Path(user_dir).iterdir())
+    assert after == before
+    with pytest.raises(RuntimeError, match="shipped preset"):
+        bpy.ops.lifefish.preset_delete(name="zebrafish")
+    assert presets.load_preset("zebrafish") is not None
