@@ -124,12 +124,13 @@ class FishParameters:
         symbol="a_phi", equation="4, 4.3", minimum=0.0, maximum=math.pi / 2)
     posture_gain: float = _param(
         1.5, "force", "rad/rad",
-        "Posture-control bias: theta is raised by gain * pitch so the fish "
-        "levels out", symbol="posture bias", equation="3, 4.3", minimum=0.0)
+        "Posture-control bias: theta is raised by gain * (pitch + lead * "
+        "pitch rate) so the fish levels out", symbol="posture bias",
+        equation="3, 4.3", minimum=0.0)
     steering_lead_s: float = _param(
         0.15, "force", "s",
-        "Target steering aims at the error minus turn rate * lead, to avoid "
-        "overshoot", equation="4.3", minimum=0.0)
+        "Steering and posture aim at the error minus turn rate * lead, to "
+        "avoid overshoot", equation="4.3", minimum=0.0)
 
     # --- drag (eqs. 12-16) --------------------------------------------------
     water_density_kg_m3: float = _param(

@@ -32,7 +32,7 @@ def wall_avoidance(position_m: np.ndarray, forward: np.ndarray,
     distance = np.where(heading_to_high, distance_to_high, distance_to_low)
     approach = np.abs(forward)                               # cos to the wall normal
     ahead = distance / np.maximum(approach, 1e-12)           # along the heading
-    limit = range_m[:, None]
+    limit = np.maximum(range_m, 1e-12)[:, None]
     seen_axis = (ahead < limit) & (approach > np.maximum(cos_half_fov, 0.0)[:, None])
     urgency = np.clip(1.0 - ahead / limit, 0.0, 1.0)
     fold = np.where(seen_axis, 1.0 + urgency, 0.0)

@@ -100,6 +100,7 @@ class Simulation:
                  initial_position_m: np.ndarray | None = None,
                  initial_yaw_rad: np.ndarray | None = None,
                  initial_pitch_rad: np.ndarray | None = None,
+                 initial_speed_m_s: np.ndarray | None = None,
                  time_step_s: float = DEFAULT_TIME_STEP_S, seed: int = 0):
         fish = list(fish)
         _validate_run(fish, seeds, tank, duration_s, fps, time_step_s)
@@ -128,16 +129,18 @@ class Simulation:
                 "tank: smaller than the fish; every side must be longer than "
                 "one body length")
         self._position = self._initial_positions(initial_position_m, count)
-        self._yaw = self._initial_angles(
+        self._yaw = self._initial_values(
             initial_yaw_rad, count, "initial_yaw_rad",
             lambda: (2.0 * random_streams.uniform(
                 self._keys, 0, random_streams.INITIAL_YAW) - 1.0) * math.pi)
-        self._pitch = self._initial_angles(
+        self._pitch = self._initial_values(
             initial_pitch_rad, count, "initial_pitch_rad",
             lambda: np.zeros(count))
         self._pitch = np.clip(self._pitch, -self._params.max_pitch_rad,
                               self._params.max_pitch_rad)
-        self._speed = np.zeros(count)
+        self._speed = np.clip(self._initial_values(
+            initial_speed_m_s, count, "initial_speed_m_s",
+            lambda: np.zeros(count)), 0.0, self._params.max_speed_m_s)
         self._pitch_rate = np.zeros(count)
         self._yaw_rate = np.zeros(count)
         self._fin_phase = np.zeros(count)
@@ -264,13 +267,14 @@ class Simulation:
         return position
 
     @staticmethod
-    def _initial_angles(given, count, name, default):
+    def _initial_values(given, count, name, default):
+        """Per-fish initial values (N,), or ``default()`` when not given."""
         if given is None:
             return default()
-        angles = np.array(given, dtype=float).reshape(-1)
-        if angles.shape != (count,) or not np.all(np.isfinite(angles)):
-            raise ParameterError(f"{name}: need {count} finite angles")
-        return angles
+        values = np.array(given, dtype=float).reshape(-1)
+        if values.shape != (count,) or not np.all(np.isfinite(values)):
+            raise ParameterError(f"{name}: need {count} finite values")
+        return values
 
     # --- one step ---------------------------------------------------------------
     def _advance_one_step(self) -> None:
@@ -396,7 +400,8 @@ class Simulation:
         # Motion generation: deflection angles of eqs. 3-4, with the posture
         # control bias (4.3) and, when swimming to a target, the direction of
         # the target in the body frame.
-        theta = dynamics.HALF_PI + self._theta_random + p.posture_gain * self._pitch
+        theta = dynamics.HALF_PI + self._theta_random + p.posture_gain * (
+            self._pitch + p.steering_lead_s * self._pitch_rate)
         phi = dynamics.HALF_PI + self._phi_random
         targeted = self._mode == TARGET_SWIMMING
         any_target = targeted.any()
@@ -527,7 +532,8 @@ def simulate(fish: Sequence[FishParameters], seeds: Sequence[int], tank: Tank,
 
     ``seeds`` gives each fish its own random stream. Keyword options:
     ``food_positions_m`` (M, 3), ``initial_position_m`` (N, 3),
-    ``initial_yaw_rad`` and ``initial_pitch_rad`` (N,), ``time_step_s`` and
+    ``initial_yaw_rad``, ``initial_pitch_rad`` and ``initial_speed_m_s``
+    (N,; default: random heading, level, at rest), ``time_step_s`` and
     ``seed`` (recorded in the result). Invalid input raises
     :class:`ParameterError` before anything is simulated.
     """
