@@ -114,10 +114,9 @@ def _rig_data(body_length_m, scene, collection):
     head_y = -0.5 * body_length_m
     fin_y = head_y + _FIN_BONE_START * body_length_m
     view_layer = scene.view_layers[0]
-    with bpy.context.temp_override(scene=scene, view_layer=view_layer,
-                                   active_object=builder, object=builder,
-                                   selected_objects=[builder],
-                                   selected_editable_objects=[builder]):
+    previous_active = view_layer.objects.active
+    view_layer.objects.active = builder
+    with bpy.context.temp_override(scene=scene, view_layer=view_layer):
         bpy.ops.object.mode_set(mode='EDIT')
         spine = data.edit_bones.new(SPINE_BONE)
         spine.head = (0.0, head_y, 0.0)
@@ -128,23 +127,23 @@ def _rig_data(body_length_m, scene, collection):
         fin.parent = spine
         fin.use_connect = True
         bpy.ops.object.mode_set(mode='OBJECT')
+    view_layer.objects.active = previous_active
     bpy.data.objects.remove(builder)
     return data
 
 
 def build_fish(name, body_length_m, rig_data, collection, material,
                simple_shape=False):
-    """One rigged fish: returns (armature object, mesh object)."""
-    rig = _link(bpy.data.objects.new(f"{name} Rig", rig_data.copy()),
-                collection)
+    """One rigged fish: the armature object ``name`` (the fish the list
+    names) and its child mesh ``<name> Body``; returns (armature, mesh)."""
+    rig = _link(bpy.data.objects.new(name, rig_data.copy()), collection)
     rig.data.name = f"{name} Rig"
-    rig.show_in_front = False
     points, faces, fin_weight = fish_mesh_data(body_length_m, simple_shape)
-    mesh = bpy.data.meshes.new(name)
+    mesh = bpy.data.meshes.new(f"{name} Body")
     mesh.from_pydata(points.tolist(), [], faces)
     mesh.materials.append(material)
     mesh.update()
-    body = _link(bpy.data.objects.new(name, mesh), collection)
+    body = _link(bpy.data.objects.new(f"{name} Body", mesh), collection)
     body.parent = rig
     spine_group = body.vertex_groups.new(name=SPINE_BONE)
     fin_group = body.vertex_groups.new(name=FIN_BONE)
@@ -168,7 +167,6 @@ def _tank_object(tank, collection):
     obj = _link(bpy.data.objects.new("LifeFish Tank", mesh), collection)
     obj.location = tank.center_m
     obj.display_type = 'WIRE'
-    obj.hide_render = False
     mesh.materials.append(_material("LifeFish Glass", (0.6, 0.8, 1.0, 0.15)))
     return obj
 

@@ -1,0 +1,253 @@
+"""Bake and Clear Bake through ``bpy.ops.lifefish``: correctness against the
+core simulation, non-destructiveness, undo, determinism and bad input."""
+
+import math
+
+import bpy
+import numpy as np
+import pytest
+from mathutils import Quaternion, Vector
+
+from conftest import addon_module
+
+TOLERANCE = 1e-4
+"""World position (m), orientation (unit vectors) and fin angle (rad)."""
+FRAMES = (1, 48)
+
+
+@pytest.fixture
+def aquarium(scene):
+    """The demo aquarium with three fish, frames 1-48 at 24 fps."""
+    scene.render.fps, scene.render.fps_base = 24, 1.0
+    scene.frame_start, scene.frame_end = FRAMES
+    assert bpy.ops.lifefish.add_aquarium(fish_count=3, seed=11) == {'FINISHED'}
+    return scene
+
+
+def expected_trajectory(scene):
+    """What the core simulates for the scene's LifeFish settings, built here
+    from the scene itself (tank object, food, fish settings, start poses)."""
+    simulation = addon_module("core.simulation")
+    tank_module = addon_module("core.tank")
+    settings = scene.lifefish
+    tank_object = settings.tank_object
+    corners = np.array([tuple(tank_object.matrix_world @ Vector(c))
+                        for c in tank_object.bound_box])
+    tank = tank_module.Tank(
+        center_m=tuple(0.5 * (corners.min(0) + corners.max(0))),
+        size_m=tuple(corners.max(0) - corners.min(0)))
+    food = np.array([tuple(obj.matrix_world.translation)
+                     for obj in settings.food_collection.all_objects])
+    fish = list(settings.fish)
+    starts = np.array([tuple(item.object.matrix_world.translation)
+                       for item in fish])
+    forward = np.array([tuple(item.object.matrix_world.to_3x3()
+                              @ Vector((0.0, -1.0, 0.0))) for item in fish])
+    forward /= np.linalg.norm(forward, axis=1, keepdims=True)
+    return simulation.simulate(
+        [item.parameters.to_parameters() for item in fish],
+        [item.seed for item in fish], tank,
+        (scene.frame_end - scene.frame_start) / scene.render.fps,
+        scene.render.fps, food_positions_m=food, initial_position_m=starts,
+        initial_yaw_rad=np.arctan2(forward[:, 1], forward[:, 0]),
+        initial_pitch_rad=np.arcsin(forward[:, 2]), seed=fish[0].seed)
+
+
+def rotate(quaternion_wxyz, vector):
+    return np.array(Quaternion(tuple(quaternion_wxyz)) @ Vector(vector))
+
+
+def action_keys(obj):
+    """{(data_path, index): (frames, values)} of the object's action."""
+    keyframes = addon_module("blender.keyframes")
+    action = obj.animation_data.action
+    return {(fc.data_path, fc.array_index): tuple(
+        np.asarray(a).tolist() for a in keyframes.read_fcurve(fc))
+        for fc in keyframes.fcurves_of(action, obj)}
+
+
+def scene_state(scene):
+    """Everything a failed bake must leave as it was."""
+    state = {"actions": sorted(a.name for a in bpy.data.actions),
+             "last_bake": scene.lifefish.last_bake}
+    for obj in scene.objects:
+        animation = obj.animation_data
+        state[obj.name] = (
+            tuple(obj.location), tuple(obj.rotation_euler),
+            animation.action.name if animation and animation.action else None,
+            sorted(obj.keys()))
+    return state
+
+
+# --- correctness -------------------------------------------------------------------
+
+def test_bake_then_frame_set_matches_the_core(aquarium):
+    scene = aquarium
+    expected = expected_trajectory(scene)
+    assert bpy.ops.lifefish.bake() == {'FINISHED'}
+    fish = list(scene.lifefish.fish)
+    assert "Baked 3 fish" in scene.lifefish.last_bake
+    for frame in range(FRAMES[0], FRAMES[1] + 1, 5):
+        scene.frame_set(frame)
+        sample = frame - FRAMES[0]
+        for index, item in enumerate(fish):
+            world = item.object.matrix_world
+            np.testing.assert_allclose(
+                tuple(world.translation), expected.position[index, sample],
+                atol=TOLERANCE)
+            rotation = world.to_3x3().normalized()
+            quaternion = expected.quaternion[index, sample]
+            np.testing.assert_allclose(
+                tuple(rotation @ Vector((0.0, -1.0, 0.0))),
+                rotate(quaternion, (1.0, 0.0, 0.0)), atol=TOLERANCE)
+            np.testing.assert_allclose(
+                tuple(rotation @ Vector((0.0, 0.0, 1.0))),
+                rotate(quaternion, (0.0, 0.0, 1.0)), atol=TOLERANCE)
+            bone = item.object.pose.bones[item.fin_bone]
+            w, _, _, z = bone.rotation_quaternion
+            assert 2.0 * math.atan2(z, w) == pytest.approx(
+                expected.fin_angle[index, sample], abs=TOLERANCE)
+    # The fin really beats: it swings to both sides over the two seconds.
+    assert expected.fin_angle.min() < -0.05 < 0.05 < expected.fin_angle.max()
+
+
+def test_each_fish_gets_its_own_named_action(aquarium):
+    assert bpy.ops.lifefish.bake() == {'FINISHED'}
+    for item in aquarium.lifefish.fish:
+        action = item.object.animation_data.action
+        assert action.name == f"{item.object.name}_LifeFish"
+        keys = action_keys(item.object)
+        frames = keys[("location", 0)][0]
+        assert frames == list(range(FRAMES[0], FRAMES[1] + 1))
+
+
+def test_same_seeds_give_the_same_keys_and_other_seeds_do_not(scene):
+    def baked_keys(seed):
+        bpy.ops.wm.read_homefile(use_factory_startup=True, use_empty=True)
+        current = bpy.context.scene
+        current.frame_start, current.frame_end = FRAMES
+        bpy.ops.lifefish.add_aquarium(fish_count=2, seed=seed)
+        assert bpy.ops.lifefish.bake() == {'FINISHED'}
+        return [action_keys(item.object) for item in current.lifefish.fish]
+
+    first, again, other = baked_keys(4), baked_keys(4), baked_keys(5)
+    assert first == again
+    assert first != other
+
+
+# --- non-destructive -----------------------------------------------------------------
+
+def test_prior_animation_is_kept_and_clear_bake_restores_it(aquarium):
+    scene = aquarium
+    item = scene.lifefish.fish[0]
+    fish = item.object
+    start = Vector(fish.location)
+    fish.keyframe_insert("location", frame=1)
+    fish.location = start + Vector((0.05, 0.0, 0.0))
+    fish.keyframe_insert("location", frame=30)
+    previous = fish.animation_data.action
+    previous_name = previous.name
+    previous_keys = action_keys(fish)
+    scene.frame_set(1)
+    assert bpy.ops.lifefish.bake() == {'FINISHED'}
+    assert fish.animation_data.action.name == f"{fish.name}_LifeFish"
+    assert bpy.data.actions.get(previous_name) == previous
+    assert bpy.ops.lifefish.clear_bake() == {'FINISHED'}
+    assert fish.animation_data.action == previous
+    assert action_keys(fish) == previous_keys
+    assert not any(action.name.endswith("_LifeFish")
+                   for action in bpy.data.actions)
+    scene.frame_set(30)
+    assert tuple(fish.matrix_world.translation) == pytest.approx(
+        tuple(start + Vector((0.05, 0.0, 0.0))), abs=1e-6)
+    assert scene.lifefish.last_bake == ""
+    with pytest.raises(RuntimeError, match="No LifeFish bake to clear"):
+        bpy.ops.lifefish.clear_bake()
+
+
+def test_undo_after_bake_restores_the_scene(aquarium):
+    """In the bpy module, operators called from Python do not push undo
+    steps themselves (built-in ones neither: seen on 4.2, 4.5 and 5.0); the
+    window manager pushes one after an UNDO operator finishes in the UI.
+    This test pushes those steps by hand around the real operator and
+    checks that undoing the bake's step gives back the scene before it."""
+    assert 'UNDO' in bpy.types.LIFEFISH_OT_bake.bl_options
+    scene = aquarium
+    before = scene_state(scene)
+    bpy.ops.ed.undo_push(message="before bake")
+    assert bpy.ops.lifefish.bake() == {'FINISHED'}
+    bpy.ops.ed.undo_push(message="LifeFish Bake")
+    baked = scene_state(bpy.context.scene)
+    assert baked != before
+    bpy.ops.ed.undo()
+    assert scene_state(bpy.context.scene) == before
+    bpy.ops.ed.redo()
+    assert scene_state(bpy.context.scene) == baked
+
+
+def test_scene_changing_operators_are_undoable(installed):
+    for name in ("fish_add", "fish_remove", "normalize_rows", "preset_apply",
+                 "bake", "clear_bake", "add_aquarium"):
+        assert 'UNDO' in getattr(bpy.types, f"LIFEFISH_OT_{name}").bl_options
+
+
+# --- bad input -----------------------------------------------------------------------
+
+def bad_matrix(scene):
+    scene.lifefish.fish[1].parameters.free_transition_row3 = (0.5, 0.5, 0.5, 0.0)
+    return r"fish 'Fish 2': free_transition: row 3 \(slowdown\) sums to 1.5"
+
+
+def missing_bone(scene):
+    scene.lifefish.fish[0].fin_bone = "no such bone"
+    return "armature 'Fish 1' has no bone 'no such bone'"
+
+
+def outside_tank(scene):
+    scene.lifefish.fish[2].object.location = (5.0, 0.0, 0.25)
+    return "fish 'Fish 3' is outside the tank"
+
+
+def empty_list(scene):
+    scene.lifefish.fish.clear()
+    return "no fish to bake"
+
+
+def inverted_frames(scene):
+    scene.lifefish.use_scene_frame_range = False
+    scene.lifefish.frame_start, scene.lifefish.frame_end = 40, 10
+    return "frame range 40-10 is inverted"
+
+
+@pytest.mark.parametrize("make_bad", [bad_matrix, missing_bone, outside_tank,
+                                      empty_list, inverted_frames])
+def test_bad_input_fails_with_one_clear_message_and_changes_nothing(
+        aquarium, make_bad):
+    scene = aquarium
+    message = make_bad(scene)
+    before = scene_state(scene)
+    with pytest.raises(RuntimeError, match=message) as failure:
+        bpy.ops.lifefish.bake()
+    assert str(failure.value).count("Error:") == 1
+    assert scene_state(scene) == before
+
+
+def test_bad_input_after_a_bake_keeps_that_bake(aquarium):
+    scene = aquarium
+    assert bpy.ops.lifefish.bake() == {'FINISHED'}
+    before = scene_state(scene)
+    keys = action_keys(scene.lifefish.fish[0].object)
+    missing_bone(scene)
+    with pytest.raises(RuntimeError, match="has no bone"):
+        bpy.ops.lifefish.bake()
+    assert scene_state(scene) == before
+    assert action_keys(scene.lifefish.fish[0].object) == keys
+
+
+def test_custom_frame_range(aquarium):
+    settings = aquarium.lifefish
+    settings.use_scene_frame_range = False
+    settings.frame_start, settings.frame_end = 5, 20
+    assert bpy.ops.lifefish.bake() == {'FINISHED'}
+    frames = action_keys(settings.fish[0].object)[("location", 0)][0]
+    assert frames == list(range(5, 21))
