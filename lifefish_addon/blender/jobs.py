@@ -113,6 +113,15 @@ def _item_parameters(item):
         raise bake.BakeError(f"fish '{item.object.name}': {error}") from None
 
 
+def _update_world_matrices(scene):
+    """Evaluate the scene so ``matrix_world`` follows locations set by a
+    script since the last update (reading only; no data changes)."""
+    if scene == bpy.context.scene and bpy.context.view_layer is not None:
+        bpy.context.view_layer.update()
+    else:
+        scene.view_layers[0].update()
+
+
 def job_from_scene(scene, objects=None, preset=None, seed=None, frames=None):
     """The bake job the scene's LifeFish settings describe.
 
@@ -126,6 +135,7 @@ def job_from_scene(scene, objects=None, preset=None, seed=None, frames=None):
     """
     settings = scene.lifefish
     notes = []
+    _update_world_matrices(scene)
     try:
         preset_parameters = load_preset(preset) if preset else None
     except presets.PresetError as error:

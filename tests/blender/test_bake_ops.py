@@ -251,3 +251,83 @@ def test_custom_frame_range(aquarium):
     assert bpy.ops.lifefish.bake() == {'FINISHED'}
     frames = action_keys(settings.fish[0].object)[("location", 0)][0]
     assert frames == list(range(5, 21))
+
+
+# --- jobs: the scene's settings as a bake job ---------------------------------------
+
+def plain_objects(scene, count):
+    objects = []
+    for index in range(count):
+        obj = bpy.data.objects.new(f"Plain {index}", None)
+        scene.collection.objects.link(obj)
+        obj.location = (0.3 * index, 0.1, 1.0)
+        objects.append(obj)
+    return objects
+
+
+def test_objects_of_a_file_that_never_saw_lifefish(scene):
+    jobs = addon_module("blender.jobs")
+    parameters = addon_module("core.parameters")
+    objects = plain_objects(scene, 2)
+    job, notes = jobs.job_from_scene(scene, objects=objects)
+    assert [spec.obj for spec in job.fish] == objects
+    assert all(spec.parameters == parameters.FishParameters()
+               for spec in job.fish)
+    assert [spec.seed for spec in job.fish] == [0, 1]
+    assert any("default tank" in note for note in notes)
+    assert sum("not in the LifeFish list" in note for note in notes) == 2
+    for obj in objects:
+        assert job.tank.contains(np.array(obj.location))
+    assert (job.frame_start, job.frame_end) == (scene.frame_start,
+                                                scene.frame_end)
+    bake = addon_module("blender.bake")
+    job.frame_end = job.frame_start + 24
+    result = bake.bake(job)
+    assert result.fish_names == ("Plain 0", "Plain 1")
+    assert objects[0].animation_data.action.name == "Plain 0_LifeFish"
+
+
+def test_job_overrides_preset_seed_and_frames(aquarium):
+    jobs = addon_module("blender.jobs")
+    presets = addon_module("core.presets")
+    job, notes = jobs.job_from_scene(aquarium, preset="zebrafish", seed=100,
+                                     frames=(3, 30))
+    zebrafish = presets.load_preset("zebrafish")
+    assert all(spec.parameters == zebrafish for spec in job.fish)
+    assert [spec.seed for spec in job.fish] == [100, 101, 102]
+    assert (job.frame_start, job.frame_end) == (3, 30)
+    assert notes == []
+    # The scene's own settings are untouched by the overrides.
+    assert [item.seed for item in aquarium.lifefish.fish] == [11, 12, 13]
+
+
+def test_job_reads_tank_object_bounds_and_food(aquarium):
+    jobs = addon_module("blender.jobs")
+    settings = aquarium.lifefish
+    tank = settings.tank_object
+    tank.scale = (2.0, 1.0, 1.0)
+    tank.location = (0.1, 0.0, 0.3)
+    bpy.context.view_layer.update()
+    job, _ = jobs.job_from_scene(aquarium)
+    np.testing.assert_allclose(job.tank.center_m, (0.1, 0.0, 0.3), atol=1e-6)
+    np.testing.assert_allclose(job.tank.size_m, (2.4, 0.5, 0.5), atol=1e-6)
+    food = sorted(tuple(obj.matrix_world.translation)
+                  for obj in settings.food_collection.all_objects)
+    np.testing.assert_allclose(sorted(map(tuple, job.food_positions_m)), food)
+    settings.tank_object = None
+    settings.tank_center, settings.tank_size = (0.0, 0.0, 0.5), (3.0, 2.0, 1.0)
+    job, _ = jobs.job_from_scene(aquarium)
+    assert job.tank.center_m == pytest.approx((0.0, 0.0, 0.5))
+    assert job.tank.size_m == pytest.approx((3.0, 2.0, 1.0))
+
+
+def test_job_refuses_a_bad_preset_and_an_entry_without_object(aquarium):
+    jobs = addon_module("blender.jobs")
+    bake = addon_module("blender.bake")
+    with pytest.raises(bake.BakeError, match="preset: no_such_preset"):
+        jobs.job_from_scene(aquarium, preset="no_such_preset")
+    aquarium.lifefish.fish.add()
+    with pytest.raises(bake.BakeError, match="fish list entry 4 has no object"):
+        jobs.job_from_scene(aquarium)
+    with pytest.raises(RuntimeError, match="entry 4 has no object"):
+        bpy.ops.lifefish.bake()
