@@ -61,6 +61,8 @@ _TRANSFORM_PATHS = frozenset((
     "scale", "delta_location", "delta_rotation_euler", "delta_rotation_quaternion",
     "delta_scale"))
 _SIMULATED_CHUNK_S = 0.25
+_CHANNEL_BATCH = 4
+"""Fish whose channel values are computed together (bounds the memory)."""
 
 
 class BakeError(ValueError):
@@ -143,14 +145,12 @@ class _FishPlan:
     fin_axis: int
     correction: np.ndarray
     """(4,) quaternion: rig local axes -> body frame."""
-    parent_linear: np.ndarray
-    """(3, 3) the static parent matrix's rotation-and-scale part."""
-    parent_translation: np.ndarray
-    parent_rotation: np.ndarray
-    """(4,) quaternion of ``parent_linear`` with its uniform scale removed."""
-    delta_location: np.ndarray
-    delta_rotation: np.ndarray
-    """(4,) quaternion of the object's delta rotation."""
+    world_to_location: np.ndarray
+    """(3, 4) affine map from a world position to the location channels:
+    the static parent matrix inverted, the delta location taken off."""
+    undo_rotation: np.ndarray
+    """(4,) quaternion R(delta)^-1 @ R(parent)^-1 (the parent's uniform
+    scale removed): world rotation -> rotation channels."""
     start_matrix: np.ndarray
     """(4, 4) world matrix the simulation starts from."""
 
@@ -255,13 +255,19 @@ def _plan_fish(index: int, spec: FishBakeSpec, scene, tank: Tank) -> _FishPlan:
             f"({', '.join(f'{v:.3f}' for v in position)}) m, the tank spans "
             f"({', '.join(f'{v:.3f}' for v in tank.minimum_m)}) to "
             f"({', '.join(f'{v:.3f}' for v in tank.maximum_m)}) m")
+    # world = P @ T(location + delta) @ R(delta) @ R(rotation) @ S
+    inverse = np.linalg.inv(linear)
+    world_to_location = np.concatenate(
+        (inverse, (-inverse @ parent_matrix[:3, 3] - np.array(obj.delta_location))[:, None]),
+        axis=1)
+    undo_rotation = rotations.quaternion_multiply(
+        rotations.quaternion_conjugate(_delta_rotation(obj)),
+        rotations.quaternion_conjugate(rotations.matrix_to_quaternion(linear / scale)))
     return _FishPlan(
         name=name, obj=obj, rig=rig, fin_bone=fin_bone,
         fin_axis=FIN_AXES.index(spec.fin_axis), correction=correction,
-        parent_linear=linear, parent_translation=parent_matrix[:3, 3],
-        parent_rotation=rotations.matrix_to_quaternion(linear / scale),
-        delta_location=np.array(obj.delta_location, dtype=float),
-        delta_rotation=_delta_rotation(obj), start_matrix=start)
+        world_to_location=world_to_location, undo_rotation=undo_rotation,
+        start_matrix=start)
 
 
 def _plan_rig(name: str, spec: FishBakeSpec, scene):
@@ -381,12 +387,13 @@ class BakeRun:
         else:
             self._check_trajectory(trajectory)
         self._new_actions: list[list[bpy.types.Action]] = []
+        self._channels: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self._keys_written = 0
         self._simulation_seconds = 0.0
         self._write_seconds = 0.0
         self._finished = False
         self._cancelled = False
-        self._frames = np.arange(job.frame_start, job.frame_end + 1, dtype=np.float64)
+        self._frames = np.arange(job.frame_start, job.frame_end + 1, dtype=np.float32)
 
     def _new_simulation(self) -> Simulation:
         starts = np.stack([plan.start_matrix for plan in self._plans])
@@ -455,8 +462,13 @@ class BakeRun:
             self._simulation_seconds += time.perf_counter() - begin
             return
         index = len(self._new_actions)
-        actions, keys = _write_fish(self._plans[index], self._job.fish[index],
-                                    self._trajectory, index, self._frames)
+        if index not in self._channels:
+            batch = range(index, min(index + _CHANNEL_BATCH, len(self._plans)))
+            self._channels = dict(zip(batch, _object_channels(
+                self._plans, self._trajectory, batch)))
+        location, rotation = self._channels.pop(index)
+        actions, keys = _write_fish(self._plans[index], self._trajectory, index,
+                                    self._frames, location, rotation)
         self._new_actions.append(actions)
         self._keys_written += keys
         self._write_seconds += time.perf_counter() - begin
@@ -529,14 +541,17 @@ def _print_progress(fraction: float, message: str) -> None:
 
 # --- keys ------------------------------------------------------------------------
 
-def _write_fish(plan: _FishPlan, spec: FishBakeSpec, trajectory: Trajectory,
-                index: int, frames: np.ndarray) -> tuple[list, int]:
-    """New, unassigned actions holding the fish's keys, and the key count."""
+def _write_fish(plan: _FishPlan, trajectory: Trajectory, index: int, frames: np.ndarray,
+                location: np.ndarray, rotation: np.ndarray) -> tuple[list, int]:
+    """New, unassigned actions holding the fish's keys, and the key count.
+
+    ``location`` and ``rotation`` are the object's channel values (T, 3) and
+    (T, 3 or 4) from :func:`_object_channels`.
+    """
     obj = plan.obj
     action = keyframes.new_action(obj, plan.name + ACTION_SUFFIX)
     actions = [action]
     keys = 0
-    location, rotation = _object_channels(plan, trajectory, index)
     for axis in range(3):
         keys += keyframes.write_fcurve(
             keyframes.fcurve_for(action, obj, "location", axis, TRANSFORM_GROUP),
@@ -570,31 +585,35 @@ def _rotation_path(rotation_mode: str) -> str:
     return "rotation_euler"
 
 
-def _object_channels(plan: _FishPlan, trajectory: Trajectory, index: int
-                     ) -> tuple[np.ndarray, np.ndarray]:
-    """Location (T, 3) and rotation (T, 3 or 4) values that place the object.
+def _object_channels(plans: list[_FishPlan], trajectory: Trajectory, indices: range
+                     ) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Per fish of ``indices``: location (T, 3) and rotation (T, 3 or 4) values
+    whose evaluated world matrix is the trajectory's pose (vectorised over fish).
 
-    world = P @ T(location + delta) @ R(delta) @ R(rotation) @ S, where P is
-    the static parent matrix; the world rotation is core @ correction.
+    The world rotation is core @ correction; the channels' rotation is
+    R(delta)^-1 @ R(parent)^-1 @ that.
     """
-    position = trajectory.position[index]
-    location = np.linalg.solve(plan.parent_linear,
-                               (position - plan.parent_translation).T).T
-    location -= plan.delta_location
-    # R(rotation) = R(delta)^-1 @ R(parent)^-1 @ core @ correction
-    undo = rotations.quaternion_multiply(
-        rotations.quaternion_conjugate(plan.delta_rotation),
-        rotations.quaternion_conjugate(plan.parent_rotation))
-    local = rotations.quaternion_multiply(
-        undo, rotations.quaternion_multiply(trajectory.quaternion[index], plan.correction))
-    obj = plan.obj
-    mode = obj.rotation_mode
-    if mode in rotations.EULER_ORDERS:
-        return location, rotations.continuous_euler(local, mode)
-    local = rotations.quaternion_continuity(local)
-    if mode == 'AXIS_ANGLE':
-        return location, rotations.quaternion_to_axis_angle(local)
-    return location, local
+    chosen = [plans[index] for index in indices]
+    affine = np.stack([plan.world_to_location for plan in chosen])
+    location = (trajectory.position[indices.start:indices.stop]
+                @ np.swapaxes(affine[:, :, :3], 1, 2) + affine[:, None, :, 3])
+    undo = np.stack([plan.undo_rotation for plan in chosen])[:, None, :]
+    correction = np.stack([plan.correction for plan in chosen])[:, None, :]
+    local = rotations.quaternion_multiply(undo, rotations.quaternion_multiply(
+        trajectory.quaternion[indices.start:indices.stop], correction))
+    modes = [plan.obj.rotation_mode for plan in chosen]
+    rotation: list[np.ndarray | None] = [None] * len(chosen)
+    for mode in set(modes):
+        members = [i for i, each in enumerate(modes) if each == mode]
+        if mode in rotations.EULER_ORDERS:
+            values = rotations.continuous_euler(local[members], mode)
+        else:
+            values = rotations.quaternion_continuity(local[members])
+            if mode == 'AXIS_ANGLE':
+                values = rotations.quaternion_to_axis_angle(values)
+        for slot, member in enumerate(members):
+            rotation[member] = values[slot]
+    return list(zip(location, rotation))
 
 
 def _fin_channels(rotation_mode: str, axis: int, angle_rad: np.ndarray) -> np.ndarray:

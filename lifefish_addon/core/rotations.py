@@ -28,14 +28,14 @@ def quaternion_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """The Hamilton product a * b (apply b first, then a), shape (..., 4)."""
     a = np.asarray(a, dtype=float)
     b = np.asarray(b, dtype=float)
-    aw, ax, ay, az = np.moveaxis(a, -1, 0)
-    bw, bx, by, bz = np.moveaxis(b, -1, 0)
-    return np.stack((
-        aw * bw - ax * bx - ay * by - az * bz,
-        aw * bx + ax * bw + ay * bz - az * by,
-        aw * by - ax * bz + ay * bw + az * bx,
-        aw * bz + ax * by - ay * bx + az * bw,
-    ), axis=-1)
+    aw, ax, ay, az = a[..., 0], a[..., 1], a[..., 2], a[..., 3]
+    bw, bx, by, bz = b[..., 0], b[..., 1], b[..., 2], b[..., 3]
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out[..., 0] = aw * bw - ax * bx - ay * by - az * bz
+    out[..., 1] = aw * bx + ax * bw + ay * bz - az * by
+    out[..., 2] = aw * by - ax * bz + ay * bw + az * bx
+    out[..., 3] = aw * bz + ax * by - ay * bx + az * bw
+    return out
 
 
 def quaternion_conjugate(q: np.ndarray) -> np.ndarray:
@@ -51,13 +51,25 @@ def quaternion_normalize(q: np.ndarray) -> np.ndarray:
 
 
 def quaternion_to_matrix(q: np.ndarray) -> np.ndarray:
-    """Rotation matrices (..., 3, 3) of unit quaternions (..., 4)."""
-    w, x, y, z = np.moveaxis(quaternion_normalize(q), -1, 0)
-    return np.stack((
-        np.stack((1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)), -1),
-        np.stack((2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)), -1),
-        np.stack((2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)), -1),
-    ), axis=-2)
+    """Rotation matrices (..., 3, 3) of quaternions (..., 4), normalised first."""
+    q = np.asarray(q, dtype=float)
+    w, x, y, z = (q[..., n] for n in range(4))
+    scale = 2.0 / np.sum(q * q, axis=-1)
+    xs, ys, zs = x * scale, y * scale, z * scale
+    wx, wy, wz = w * xs, w * ys, w * zs
+    xx, xy, xz = x * xs, x * ys, x * zs
+    yy, yz, zz = y * ys, y * zs, z * zs
+    m = np.empty(q.shape[:-1] + (3, 3))
+    m[..., 0, 0] = 1.0 - (yy + zz)
+    m[..., 0, 1] = xy - wz
+    m[..., 0, 2] = xz + wy
+    m[..., 1, 0] = xy + wz
+    m[..., 1, 1] = 1.0 - (xx + zz)
+    m[..., 1, 2] = yz - wx
+    m[..., 2, 0] = xz - wy
+    m[..., 2, 1] = yz + wx
+    m[..., 2, 2] = 1.0 - (xx + yy)
+    return m
 
 
 def matrix_to_quaternion(matrix: np.ndarray) -> np.ndarray:
@@ -137,25 +149,56 @@ def _euler_axes(order: str) -> tuple[int, int, int, float]:
     return i, j, k, parity
 
 
-def _matrix_to_euler_pair(m: np.ndarray, order: str) -> tuple[np.ndarray, np.ndarray]:
-    """Both Euler solutions (..., 3) of rotation matrices; (a, b, c) in
-    application order, mapped back onto (x, y, z)."""
+def _euler_pair(element, order: str) -> tuple[np.ndarray, np.ndarray]:
+    """Both Euler solutions (..., 3), as (x, y, z), of the rotation whose
+    matrix entries ``element(row, column)`` gives.
+
+    (a, b, c) are the angles about the first, second and third axis applied;
+    the second solution is (a + pi, pi - b, c + pi), wrapped into (-pi, pi].
+    At the gimbal pole (cos b ~ 0) c is 0 and both solutions are the same.
+    """
     i, j, k, s = _euler_axes(order)
-    cos_b = np.hypot(m[..., i, i], m[..., j, i])
-    regular = cos_b > _GIMBAL_EPSILON
-    a1 = np.where(regular, np.arctan2(s * m[..., k, j], m[..., k, k]),
-                  np.arctan2(-s * m[..., j, k], m[..., j, j]))
-    b1 = np.arctan2(-s * m[..., k, i], cos_b)
-    c1 = np.where(regular, np.arctan2(s * m[..., j, i], m[..., i, i]), 0.0)
-    a2 = np.where(regular, np.arctan2(-s * m[..., k, j], -m[..., k, k]), a1)
-    b2 = np.where(regular, np.arctan2(-s * m[..., k, i], -cos_b), b1)
-    c2 = np.where(regular, np.arctan2(-s * m[..., j, i], -m[..., i, i]), c1)
-    first = np.empty(m.shape[:-1])
-    second = np.empty(m.shape[:-1])
+    m_ii = element(i, i)
+    cos_b = np.hypot(m_ii, element(j, i))
+    pole = cos_b <= _GIMBAL_EPSILON
+    a1 = np.arctan2(s * element(k, j), element(k, k))
+    b1 = np.arctan2(-s * element(k, i), cos_b)
+    c1 = np.arctan2(s * element(j, i), m_ii)
+    if np.any(pole):
+        a1[pole] = np.arctan2(-s * element(j, k)[pole], element(j, j)[pole])
+        c1[pole] = 0.0
+    a2 = np.where(pole, a1, np.where(a1 > 0, a1 - np.pi, a1 + np.pi))
+    b2 = np.where(pole, b1, np.where(b1 >= 0, np.pi - b1, -np.pi - b1))
+    c2 = np.where(pole, c1, np.where(c1 > 0, c1 - np.pi, c1 + np.pi))
+    first = np.empty(cos_b.shape + (3,))
+    second = np.empty(cos_b.shape + (3,))
     for axis, one, two in ((i, a1, a2), (j, b1, b2), (k, c1, c2)):
         first[..., axis] = one
         second[..., axis] = two
     return first, second
+
+
+def _matrix_elements(matrix: np.ndarray):
+    """``element(row, column)`` of rotation matrices (..., 3, 3)."""
+    return lambda row, column: matrix[..., row, column]
+
+
+def _quaternion_elements(q: np.ndarray):
+    """``element(row, column)`` of the rotation matrices of quaternions
+    (..., 4), without building the matrices."""
+    q = np.asarray(q, dtype=float)
+    w = q[..., 0]
+    vector = [q[..., 1], q[..., 2], q[..., 3]]
+    scale = 2.0 / np.sum(q * q, axis=-1)
+
+    def element(row: int, column: int) -> np.ndarray:
+        if row == column:
+            others = [vector[n] for n in range(3) if n != row]
+            return 1.0 - scale * (others[0] * others[0] + others[1] * others[1])
+        third = 3 - row - column
+        sign = -1.0 if (column - row) % 3 == 1 else 1.0
+        return scale * (vector[row] * vector[column] + sign * w * vector[third])
+    return element
 
 
 def matrix_to_euler(matrix: np.ndarray, order: str = "XYZ") -> np.ndarray:
@@ -164,14 +207,16 @@ def matrix_to_euler(matrix: np.ndarray, order: str = "XYZ") -> np.ndarray:
     Of the two solutions the one with the smaller sum of absolute angles is
     returned, as Blender's ``Matrix.to_euler`` does.
     """
-    first, second = _matrix_to_euler_pair(np.asarray(matrix, dtype=float), order)
+    first, second = _euler_pair(_matrix_elements(np.asarray(matrix, dtype=float)), order)
     pick_second = (np.sum(np.abs(second), axis=-1) < np.sum(np.abs(first), axis=-1))
     return np.where(pick_second[..., None], second, first)
 
 
 def quaternion_to_euler(q: np.ndarray, order: str = "XYZ") -> np.ndarray:
     """Euler angles (..., 3) of quaternions (..., 4), as ``Quaternion.to_euler``."""
-    return matrix_to_euler(quaternion_to_matrix(q), order)
+    first, second = _euler_pair(_quaternion_elements(q), order)
+    pick_second = (np.sum(np.abs(second), axis=-1) < np.sum(np.abs(first), axis=-1))
+    return np.where(pick_second[..., None], second, first)
 
 
 def euler_to_matrix(euler: np.ndarray, order: str = "XYZ") -> np.ndarray:
@@ -198,8 +243,9 @@ def _axis_rotation(axis: int, angle: np.ndarray) -> np.ndarray:
 
 
 def _wrap(angle: np.ndarray) -> np.ndarray:
-    """Angles wrapped into [-pi, pi)."""
-    return (angle + np.pi) % (2 * np.pi) - np.pi
+    """Angles shifted by whole turns into [-pi, pi] (in place where possible)."""
+    angle -= (2 * np.pi) * np.round(angle * (1 / (2 * np.pi)))
+    return angle
 
 
 def continuous_euler(q: np.ndarray, order: str = "XYZ",
@@ -212,26 +258,27 @@ def continuous_euler(q: np.ndarray, order: str = "XYZ",
     ``reference`` (..., 3), for example the object's current Euler angles,
     sets the branch and the whole turns of the first sample.
     """
-    first, second = _matrix_to_euler_pair(quaternion_to_matrix(q), order)
+    first, second = _euler_pair(_quaternion_elements(q), order)
     # The two solutions swap roles under the step from t-1 to t, so whether
     # to change branch at t does not depend on the branch held at t-1.
-    stay = np.sum(np.abs(_wrap(first[..., 1:, :] - first[..., :-1, :])), axis=-1)
-    swap = np.sum(np.abs(_wrap(second[..., 1:, :] - first[..., :-1, :])), axis=-1)
+    stay = np.abs(_wrap(first[..., 1:, :] - first[..., :-1, :])).sum(axis=-1)
+    swap = np.abs(_wrap(second[..., 1:, :] - first[..., :-1, :])).sum(axis=-1)
     if reference is None:
-        start = (np.sum(np.abs(second[..., :1, :]), axis=-1)
-                 < np.sum(np.abs(first[..., :1, :]), axis=-1))
+        start = (np.abs(second[..., :1, :]).sum(axis=-1)
+                 < np.abs(first[..., :1, :]).sum(axis=-1))
     else:
         reference = np.asarray(reference, dtype=float)[..., None, :]
-        start = (np.sum(np.abs(_wrap(second[..., :1, :] - reference)), axis=-1)
-                 < np.sum(np.abs(_wrap(first[..., :1, :] - reference)), axis=-1))
+        start = (np.abs(_wrap(second[..., :1, :] - reference)).sum(axis=-1)
+                 < np.abs(_wrap(first[..., :1, :] - reference)).sum(axis=-1))
     changes = np.concatenate((start, swap < stay), axis=-1)
-    on_second = (np.cumsum(changes, axis=-1) % 2).astype(bool)
+    on_second = (np.cumsum(changes, axis=-1) & 1).astype(bool)
     euler = np.where(on_second[..., None], second, first)
-    euler = np.unwrap(euler, axis=-2)
+    # Unwrap: integrate the steps, each shifted by whole turns into [-pi, pi].
+    steps = _wrap(np.diff(euler, axis=-2))
+    start_angle = euler[..., :1, :]
     if reference is not None:
-        turns = np.round((euler[..., :1, :] - reference) / (2 * np.pi))
-        euler = euler - 2 * np.pi * turns
-    return euler
+        start_angle = reference + _wrap(start_angle - reference)
+    return np.concatenate((start_angle, start_angle + np.cumsum(steps, axis=-2)), axis=-2)
 
 
 def axis_vector(axis: str) -> np.ndarray:
