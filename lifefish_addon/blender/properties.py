@@ -8,6 +8,8 @@ row, property ``<name>_row<i>``); the optional K_F is a bool
 (``use_<name>``) plus a float.
 """
 
+import math
+
 import bpy
 import numpy as np
 from bpy.props import (BoolProperty, CollectionProperty, EnumProperty,
@@ -74,12 +76,18 @@ def _float32_decimal(value):
     return float(str(np.float32(value)))
 
 
+def _precision(default):
+    """Digits shown: enough for two significant digits of the default."""
+    if default == 0.0:
+        return 3
+    return min(6, max(3, 1 - math.floor(math.log10(abs(default)))))
+
+
 def _scalar_property(spec):
     meta = spec.metadata
+    default = float(spec.default if spec.default is not None else 0.0)
     keywords = {"name": label(spec), "description": tooltip(spec),
-                "precision": 4}
-    default = spec.default if spec.default is not None else 0.0
-    keywords["default"] = float(default)
+                "default": default, "precision": _precision(default)}
     if meta["minimum"] is not None:
         keywords["min"] = float(meta["minimum"])
     if meta["maximum"] is not None:

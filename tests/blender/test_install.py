@@ -33,9 +33,14 @@ def test_add_menu_offers_the_aquarium(installed):
     assert demo.draw_add_menu in bpy.types.VIEW3D_MT_add._dyn_ui_initialize()
 
 
-def test_command_line_command_registered(installed):
+def test_command_line_command_registered_and_runs(installed, capsys):
+    """``blender -c lifefish ARGS`` calls the registered handler with ARGS;
+    the wheel has no ``-c``, so the handler is called as Blender would."""
     package = sys.modules[f"{PACKAGE}.lifefish_addon"]
     assert package._cli_handle is not None
+    assert package._run_cli(["presets", "list"]) == 0
+    assert "zebrafish" in capsys.readouterr().out
+    assert package._run_cli(["presets", "show", "no_such_preset"]) == 1
 
 
 def test_disable_unregisters_everything_and_enable_restores(scene, installed):

@@ -260,6 +260,21 @@ def test_preset_apply_to_active_and_to_all(scene):
     assert [item.seed for item in fish] == seeds
 
 
+def test_preset_apply_to_the_selected_objects_fish(scene):
+    presets = addon_module("core.presets")
+    objects = [new_mesh_object(scene, name) for name in "ABC"]
+    fish = add_fish(scene, *objects)
+    select_only(objects[0], objects[2])
+    assert bpy.ops.lifefish.preset_apply(name="angelfish",
+                                         target='SELECTED') == {'FINISHED'}
+    assert [item.preset for item in fish] == ["angelfish", "", "angelfish"]
+    assert fish[2].parameters.to_parameters() == \
+        presets.load_preset("angelfish")
+    select_only()
+    with pytest.raises(RuntimeError, match="No fish to apply the preset to"):
+        bpy.ops.lifefish.preset_apply(name="angelfish", target='SELECTED')
+
+
 def test_preset_apply_refuses_an_unknown_preset(scene):
     fish = add_fish(scene, new_mesh_object(scene, "A"))[0]
     before = fish.parameters.to_parameters()
