@@ -125,8 +125,10 @@ def _update_world_matrices(scene):
 def job_from_scene(scene, objects=None, preset=None, seed=None, frames=None):
     """The bake job the scene's LifeFish settings describe.
 
-    ``objects``: bake these objects instead of the scene's fish list; one
-    that is not in the list gets the default parameters (or ``preset``),
+    ``objects``: bake these objects instead of the scene's fish list (a
+    mesh moved by its armature, or an armature riding under its mesh,
+    counts as that one fish, see ``properties.fish_objects``); one that is
+    not in the list gets the default parameters (or ``preset``),
     and when the scene has no LifeFish tank (no tank object, no fish list)
     the tank is a default one around the objects. ``preset`` (a name or a
     .toml path) replaces every fish's parameters; ``seed`` gives fish i the
@@ -156,9 +158,14 @@ def job_from_scene(scene, objects=None, preset=None, seed=None, frames=None):
             fish_seed = item.seed if seed is None else seed + index
             specs.append(_spec_from_item(item, parameters, fish_seed))
     else:
-        objects = list(objects)
-        if not objects:
+        given = list(objects)
+        if not given:
             raise bake.BakeError("no fish to bake: no objects given")
+        objects = properties.fish_objects(given)
+        for obj in given:
+            if obj not in objects:
+                notes.append(f"{obj.name}: moves with its rig; baked as "
+                             f"part of '{properties.fish_object(obj).name}'")
         item_of = {item.object.name: item for item in items}
         for index, obj in enumerate(objects):
             item = item_of.get(obj.name)

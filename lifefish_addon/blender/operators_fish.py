@@ -40,18 +40,9 @@ class LIFEFISH_OT_fish_add(bpy.types.Operator):
             self.report({'ERROR'}, "Select the objects to add as fish")
             return {'CANCELLED'}
         listed = {item.object.name for item in settings.fish if item.object}
-        candidates = []
-        for obj in selected:
-            fish = properties.fish_object(obj)
-            if fish not in candidates:
-                candidates.append(fish)
-        # An armature that deforms another selected fish is that fish's rig.
-        riders = {properties.find_armature(obj).name for obj in candidates
-                  if obj.type != 'ARMATURE' and properties.find_armature(obj)}
         tank = settings.tank_object
-        new = [obj for obj in candidates
-               if obj.name not in listed and obj.name not in riders
-               and obj != tank]
+        new = [obj for obj in properties.fish_objects(selected)
+               if obj.name not in listed and obj != tank]
         if not new:
             self.report({'ERROR'},
                         "The selected objects are already in the fish list")

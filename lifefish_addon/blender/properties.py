@@ -255,6 +255,20 @@ def fish_object(obj):
     return obj
 
 
+def fish_objects(objects):
+    """The fish that ``objects`` stand for, in order, each once: a mesh
+    moved by its parent armature stands for that armature
+    (:func:`fish_object`), and an armature that deforms another of the fish
+    (riding under it) is that fish's rig, not a fish of its own."""
+    fish = []
+    for obj in objects:
+        candidate = fish_object(obj)
+        if candidate not in fish:
+            fish.append(candidate)
+    riders = {find_armature(obj) for obj in fish if obj.type != 'ARMATURE'}
+    return [obj for obj in fish if obj not in riders]
+
+
 _FIN_BONE_HINTS = ("caudal", "fin", "tail")
 
 

@@ -331,3 +331,22 @@ def test_job_refuses_a_bad_preset_and_an_entry_without_object(aquarium):
         jobs.job_from_scene(aquarium)
     with pytest.raises(RuntimeError, match="entry 4 has no object"):
         bpy.ops.lifefish.bake()
+
+
+def test_a_collection_of_rigs_and_meshes_bakes_each_fish_once(aquarium):
+    jobs = addon_module("blender.jobs")
+    bake = addon_module("blender.bake")
+    settings = aquarium.lifefish
+    rigs = [item.object for item in settings.fish]
+    settings.fish.clear()
+    settings.tank_object = None
+    everything = list(bpy.data.collections["LifeFish Fish"].all_objects)
+    assert len(everything) == 6                  # three rigs, three bodies
+    job, notes = jobs.job_from_scene(aquarium, objects=everything)
+    assert sorted(spec.obj.name for spec in job.fish) == sorted(
+        rig.name for rig in rigs)
+    assert all(spec.fin_bone == "caudal_fin" for spec in job.fish)
+    assert sum("baked as part of" in note for note in notes) == 3
+    job.frame_end = job.frame_start + 12
+    result = bake.bake(job)
+    assert len(result.fish_names) == 3
