@@ -20,13 +20,15 @@ from ..core import parameters as core_parameters
 from ..core.motion_modules import MODULE_COUNT
 from ..core.tank import Tank
 
-_UNIT_SUFFIXES = ("_rad_per_m", "_kg_m3", "_rad_s", "_per_s", "_m2", "_kg",
-                  "_rad", "_m", "_s", "_n")
+_UNIT_SUFFIXES = ("_body_lengths_per_s", "_body_lengths", "_rad_per_m",
+                  "_kg_m3", "_rad_s", "_per_s", "_m2", "_kg", "_rad", "_m",
+                  "_s", "_n")
 
 # Units that have a Blender subtype or unit, so the field shows it natively.
 _SUBTYPE_BY_UNIT = {"rad": "ANGLE", "m": "DISTANCE", "s": "TIME_ABSOLUTE",
                     "fraction": "FACTOR"}
-_BLENDER_UNIT_BY_UNIT = {"kg": "MASS", "m^2": "AREA", "rad/s": "ROTATION"}
+_BLENDER_UNIT_BY_UNIT = {"kg": "MASS", "m^2": "AREA"}
+_UNITLESS = ("", "fraction", "probability")
 
 
 def matrix_row_name(name, row):
@@ -40,13 +42,19 @@ def optional_flag_name(name):
 
 
 def label(spec):
-    """A short UI label for a parameter field: its name without the unit."""
+    """A short UI label for a parameter field: its name without the unit
+    suffix, followed by the unit when Blender cannot display it itself."""
     name = spec.name
     for suffix in _UNIT_SUFFIXES:
         if name.endswith(suffix):
             name = name[: -len(suffix)]
             break
-    return name.replace("_", " ").capitalize()
+    text = name.replace("_", " ").capitalize()
+    unit = spec.metadata["unit"]
+    if (unit not in _UNITLESS and unit not in _SUBTYPE_BY_UNIT
+            and unit not in _BLENDER_UNIT_BY_UNIT):
+        text += f" ({unit})"
+    return text
 
 
 def tooltip(spec):
