@@ -193,17 +193,33 @@ def measure_simulation(count: int, frames: int) -> dict:
     return {"seconds": seconds, "fish_steps_per_s": count * steps / seconds}
 
 
+def peak_rss_mib() -> tuple[float, str]:
+    """This process's peak resident set size and where it was read.
+
+    Linux's VmHWM belongs to the process image; getrusage's ru_maxrss
+    survives exec, so in a child it can report the parent's peak.
+    """
+    try:
+        with open("/proc/self/status", encoding="ascii") as status:
+            for line in status:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1]) / 1024, "/proc/self/status VmHWM"
+    except OSError:
+        pass
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, "getrusage ru_maxrss"
+
+
 def memory_child(count: int, frames: int) -> None:
     """In a fresh process: peak RSS and traced Python/numpy peak of one bake."""
     fish = build_school(count)
     job = job_for(fish, frames)
-    before_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    before, _ = peak_rss_mib()
     tracemalloc.start()
     bake.bake(job, progress=lambda fraction, message: None)
     _, traced_peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
-    after_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    print(json.dumps({"rss_before_mib": before_kib / 1024, "rss_peak_mib": after_kib / 1024,
+    after, source = peak_rss_mib()
+    print(json.dumps({"rss_before_mib": before, "rss_peak_mib": after, "source": source,
                       "traced_peak_mib": traced_peak / 2 ** 20}))
 
 
@@ -289,9 +305,9 @@ def main() -> int:
     print(f"simulation alone, N = 1000, T = {frames}: {big['seconds']:.2f} s "
           f"({big['fish_steps_per_s']:,.0f} fish-steps/s at the 1/240 s step)")
     print(f"memory, N = 100 bake in a fresh process: peak RSS {memory['rss_peak_mib']:.0f} MiB "
-          f"(getrusage ru_maxrss; {memory['rss_before_mib']:.0f} MiB with Blender and the "
-          f"scene loaded, before the bake); tracemalloc peak of Python/numpy allocations "
-          f"during the bake {memory['traced_peak_mib']:.1f} MiB")
+          f"({memory['source']}; peak {memory['rss_before_mib']:.0f} MiB with Blender and "
+          f"the scene loaded, before the bake); tracemalloc peak of Python/numpy "
+          f"allocations during the bake {memory['traced_peak_mib']:.1f} MiB")
     print("growth (seconds ~ size^b):")
     print(f"  with N (T = {frames}): full bake b = "
           f"{slope(counts, [lifefish[n]['seconds'] for n in counts]):.2f}, simulation "

@@ -158,8 +158,13 @@ class _FishPlan:
 # --- checks ------------------------------------------------------------------
 
 def validate_job(job: BakeJob) -> None:
-    """Raise :class:`BakeError` for the first problem of the job; changes nothing."""
-    _plan_job(job)
+    """Raise :class:`BakeError` for the first problem of the job; changes nothing.
+
+    Besides LifeFish's own checks, the core's (for example a tank smaller
+    than a fish) run on a one-frame simulation set-up.
+    """
+    plans = _plan_job(job)
+    _new_simulation(job, plans, duration_s=1.0 / float(job.fps))
 
 
 def _plan_job(job: BakeJob) -> list[_FishPlan]:
@@ -383,7 +388,7 @@ class BakeRun:
         self._simulation = None
         self._trajectory = trajectory
         if trajectory is None:
-            self._simulation = self._new_simulation()
+            self._simulation = _new_simulation(job, self._plans, job.duration_s)
         else:
             self._check_trajectory(trajectory)
         self._new_actions: list[list[bpy.types.Action]] = []
@@ -394,25 +399,6 @@ class BakeRun:
         self._finished = False
         self._cancelled = False
         self._frames = np.arange(job.frame_start, job.frame_end + 1, dtype=np.float32)
-
-    def _new_simulation(self) -> Simulation:
-        starts = np.stack([plan.start_matrix for plan in self._plans])
-        forward = np.stack([
-            plan.start_matrix[:3, :3] @ rotations.axis_vector(spec.forward_axis)
-            for plan, spec in zip(self._plans, self._job.fish)])
-        forward /= np.linalg.norm(forward, axis=1, keepdims=True)
-        try:
-            return Simulation(
-                [spec.parameters for spec in self._job.fish],
-                [int(spec.seed) for spec in self._job.fish], self._job.tank,
-                self._job.duration_s, float(self._job.fps),
-                food_positions_m=self._job.food_positions_m,
-                initial_position_m=starts[:, :3, 3],
-                initial_yaw_rad=np.arctan2(forward[:, 1], forward[:, 0]),
-                initial_pitch_rad=np.arcsin(np.clip(forward[:, 2], -1.0, 1.0)),
-                seed=int(self._job.fish[0].seed))
-        except ParameterError as error:
-            raise BakeError(str(error)) from None
 
     def _check_trajectory(self, trajectory: Trajectory) -> None:
         expected = (len(self._plans), self._job.frame_count)
@@ -509,6 +495,25 @@ class BakeRun:
             raise BakeError("this bake was cancelled")
         if self._finished:
             raise BakeError("this bake is already finished")
+
+
+def _new_simulation(job: BakeJob, plans: list[_FishPlan], duration_s: float) -> Simulation:
+    """The core simulation starting from each fish's start pose."""
+    starts = np.stack([plan.start_matrix for plan in plans])
+    forward = np.stack([plan.start_matrix[:3, :3] @ rotations.axis_vector(spec.forward_axis)
+                        for plan, spec in zip(plans, job.fish)])
+    forward /= np.linalg.norm(forward, axis=1, keepdims=True)
+    try:
+        return Simulation(
+            [spec.parameters for spec in job.fish], [int(spec.seed) for spec in job.fish],
+            job.tank, duration_s, float(job.fps),
+            food_positions_m=job.food_positions_m,
+            initial_position_m=starts[:, :3, 3],
+            initial_yaw_rad=np.arctan2(forward[:, 1], forward[:, 0]),
+            initial_pitch_rad=np.arcsin(np.clip(forward[:, 2], -1.0, 1.0)),
+            seed=int(job.fish[0].seed))
+    except ParameterError as error:
+        raise BakeError(str(error)) from None
 
 
 def bake(job: BakeJob, progress: Callable[[float, str], None] | None = None,

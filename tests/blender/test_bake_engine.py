@@ -466,6 +466,11 @@ def bad_jobs():
         (job_for([spec_for(rig, rig, fin_axis="W")]), "fin axis must be X, Y or Z"),
         (bake.BakeJob(fish=[good], tank=Tank(size_m=(1.0, 0.0, 1.0)), frame_start=1,
                       frame_end=10), "tank: size must be positive"),
+        # The core's own check: the fish (at x = -0.5, its previous action
+        # says) is inside this tank, which is too small for it.
+        (bake.BakeJob(fish=[good], tank=Tank(center_m=(-0.5, 0.0, 0.5),
+                                             size_m=(0.05, 0.05, 0.05)),
+                      frame_start=1, frame_end=10), "tank: smaller than the fish"),
     ]
 
 
