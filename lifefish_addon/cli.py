@@ -270,10 +270,10 @@ def _addon_registered(bpy) -> Iterator[None]:
 
 
 def _progress_printer(label: str):
-    """A ``progress(fraction)`` callback printing a line at every 10 %."""
+    """A ``progress(fraction, message)`` callback printing a line at every 10 %."""
     state = {"next": 0.0, "start": time.monotonic()}
 
-    def progress(fraction: float) -> None:
+    def progress(fraction: float, _message: str = "") -> None:
         if fraction >= state["next"] - 1e-9:
             elapsed = time.monotonic() - state["start"]
             _say(f"{label} {100.0 * fraction:5.1f} %  ({elapsed:.1f} s)")
@@ -329,7 +329,7 @@ def _bake_scene(bpy, scene, objects, preset, seed, frames, label: str):
                                      seed=seed, frames=frames)
     for note in notes:
         _say(note)
-    return bake_module.bake(job, progress=_progress_printer(label))
+    return bake_module.bake(job, progress=_progress_printer(label)).trajectory
 
 
 def _run_bake(args) -> int:
