@@ -166,23 +166,41 @@ def test_prior_animation_is_kept_and_clear_bake_restores_it(aquarium):
 
 
 def test_undo_after_bake_restores_the_scene(aquarium):
-    """In the bpy module, operators called from Python do not push undo
-    steps themselves (built-in ones neither: seen on 4.2, 4.5 and 5.0); the
-    window manager pushes one after an UNDO operator finishes in the UI.
-    This test pushes those steps by hand around the real operator and
-    checks that undoing the bake's step gives back the scene before it."""
-    assert 'UNDO' in bpy.types.LIFEFISH_OT_bake.bl_options
-    scene = aquarium
-    before = scene_state(scene)
-    bpy.ops.ed.undo_push(message="before bake")
-    assert bpy.ops.lifefish.bake() == {'FINISHED'}
-    bpy.ops.ed.undo_push(message="LifeFish Bake")
+    """Ctrl+Z after a bake. In background mode the undo system starts
+    disabled until an explicit ``ed.undo_push``; after that an operator
+    called with ``undo=True`` (the second positional argument of bpy.ops)
+    pushes its own undo step when it has the UNDO flag, as in the UI."""
+    bpy.ops.ed.undo_push(message="aquarium")
+    before = scene_state(aquarium)
+    assert bpy.ops.lifefish.bake('EXEC_DEFAULT', True) == {'FINISHED'}
     baked = scene_state(bpy.context.scene)
     assert baked != before
     bpy.ops.ed.undo()
     assert scene_state(bpy.context.scene) == before
+    assert not any(action.name.endswith("_LifeFish")
+                   for action in bpy.data.actions)
     bpy.ops.ed.redo()
     assert scene_state(bpy.context.scene) == baked
+    assert bpy.ops.lifefish.clear_bake('EXEC_DEFAULT', True) == {'FINISHED'}
+    assert scene_state(bpy.context.scene)["actions"] == before["actions"]
+    bpy.ops.ed.undo()
+    assert scene_state(bpy.context.scene) == baked
+
+
+def test_only_undoable_operators_push_undo_steps(aquarium):
+    """The undo step comes from the UNDO flag: Save as Preset (which writes
+    a file, not the scene) pushes none."""
+    bpy.ops.ed.undo_push(message="aquarium")
+    assert not bpy.ops.ed.undo.poll()          # one step: nothing to undo
+    jobs = addon_module("blender.jobs")
+    presets = addon_module("core.presets")
+    assert bpy.ops.lifefish.preset_save('EXEC_DEFAULT', True,
+                                        name="Undo Probe") == {'FINISHED'}
+    assert not bpy.ops.ed.undo.poll()
+    presets.delete_user_preset("Undo Probe", jobs.user_preset_dir())
+    assert bpy.ops.lifefish.normalize_rows('EXEC_DEFAULT', True) == \
+        {'FINISHED'}
+    assert bpy.ops.ed.undo.poll()
 
 
 def test_scene_changing_operators_are_undoable(installed):
