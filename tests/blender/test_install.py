@@ -1,11 +1,13 @@
 """The built zip installs and enables like a user's "Install from Disk"."""
 
 import sys
+from types import SimpleNamespace
 
 import addon_utils
 import bpy
 
 from conftest import PACKAGE, addon_module, ensure_installed
+from layout_check import CheckedLayout
 
 OPERATORS = ("fish_add", "fish_remove", "fish_select", "normalize_rows",
              "preset_apply", "preset_save", "preset_delete", "bake",
@@ -31,6 +33,11 @@ def test_operators_and_settings_registered(scene):
 def test_add_menu_offers_the_aquarium(installed):
     demo = addon_module("blender.operators_demo")
     assert demo.draw_add_menu in bpy.types.VIEW3D_MT_add._dyn_ui_initialize()
+    calls = []
+    demo.draw_add_menu(SimpleNamespace(layout=CheckedLayout(calls)),
+                       bpy.context)
+    assert [(call.function, call.operator) for call in calls] == [
+        ("operator", "lifefish.add_aquarium")]
 
 
 def test_command_line_command_registered_and_runs(installed, capsys):
