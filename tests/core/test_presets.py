@@ -3,6 +3,7 @@ kind of bad preset file refused with its file, key and reason."""
 
 import dataclasses
 import math
+import tomllib
 from pathlib import Path
 
 import pytest
@@ -239,7 +240,6 @@ def test_save_round_trips_the_default_with_no_fin_coefficient(tmp_path):
 
 
 def test_a_saved_file_is_grouped_in_the_parameter_sections(tmp_path):
-    import tomllib
     path = save_user_preset("grouped", odd_parameters(), tmp_path)
     document = tomllib.loads(path.read_text("utf-8"))
     assert document["name"] == "grouped"
