@@ -153,6 +153,11 @@ class _FishPlan:
     scale removed): world rotation -> rotation channels."""
     start_matrix: np.ndarray
     """(4, 4) world matrix the simulation starts from."""
+    object_before: dict[str, list[float]]
+    """Values of the channels LifeFish keys on ``obj`` as they were before
+    its first bake, by data path (given back by :func:`clear_bake`)."""
+    rig_before: dict[str, list[float]]
+    """The same for a separate rig (its fin bone channel)."""
 
 
 # --- checks ------------------------------------------------------------------
@@ -268,11 +273,32 @@ def _plan_fish(index: int, spec: FishBakeSpec, scene, tank: Tank) -> _FishPlan:
     undo_rotation = rotations.quaternion_multiply(
         rotations.quaternion_conjugate(_delta_rotation(obj)),
         rotations.quaternion_conjugate(rotations.matrix_to_quaternion(linear / scale)))
+    object_paths = ["location", _rotation_path(obj.rotation_mode)]
+    rig_paths = [_fin_path(rig.pose.bones[fin_bone])] if fin_bone else []
+    if rig == obj:
+        object_paths += rig_paths
+        rig_paths = []
     return _FishPlan(
         name=name, obj=obj, rig=rig, fin_bone=fin_bone,
         fin_axis=FIN_AXES.index(spec.fin_axis), correction=correction,
         world_to_location=world_to_location, undo_rotation=undo_rotation,
-        start_matrix=start)
+        start_matrix=start, object_before=_values_before(obj, object_paths),
+        rig_before=_values_before(rig, rig_paths) if rig_paths else {})
+
+
+def _values_before(obj, paths: list[str]) -> dict[str, list[float]]:
+    """The channels' values before LifeFish first keyed them: remembered in
+    the object's record, or (not keyed yet) the current ones."""
+    saved = _saved_channels(obj.get(RECORD_PROPERTY))
+    return {path: saved[path] if path in saved
+            else [float(value) for value in obj.path_resolve(path)] for path in paths}
+
+
+def _saved_channels(record) -> dict[str, list[float]]:
+    if record is None or record.get("channels") is None:
+        return {}
+    return {entry["path"]: [float(value) for value in entry["values"]]
+            for entry in record["channels"].values()}
 
 
 def _plan_rig(name: str, spec: FishBakeSpec, scene):
@@ -573,13 +599,18 @@ def _write_fish(plan: _FishPlan, trajectory: Trajectory, index: int, frames: np.
             actions.append(rig_action)
         bone = plan.rig.pose.bones[plan.fin_bone]
         fin = _fin_channels(bone.rotation_mode, plan.fin_axis, trajectory.fin_angle[index])
-        bone_path = (f'pose.bones["{bpy.utils.escape_identifier(bone.name)}"].'
-                     f'{_rotation_path(bone.rotation_mode)}')
+        bone_path = _fin_path(bone)
         for component in range(fin.shape[1]):
             keys += keyframes.write_fcurve(
                 keyframes.fcurve_for(rig_action, plan.rig, bone_path, component, bone.name),
                 frames, fin[:, component])
     return actions, keys
+
+
+def _fin_path(bone) -> str:
+    """Data path, on the armature object, of a pose bone's rotation channel."""
+    return (f'pose.bones["{bpy.utils.escape_identifier(bone.name)}"].'
+            f'{_rotation_path(bone.rotation_mode)}')
 
 
 def _rotation_path(rotation_mode: str) -> str:
@@ -610,12 +641,17 @@ def _object_channels(plans: list[_FishPlan], trajectory: Trajectory, indices: ra
     rotation: list[np.ndarray | None] = [None] * len(chosen)
     for mode in set(modes):
         members = [i for i, each in enumerate(modes) if each == mode]
+        # The values before the bake pick the whole turns (Euler) or the
+        # sign (quaternion) of the first key, so it matches the artist's.
+        path = _rotation_path(mode)
+        before = np.array([chosen[i].object_before[path] for i in members])
         if mode in rotations.EULER_ORDERS:
-            values = rotations.continuous_euler(local[members], mode)
+            values = rotations.continuous_euler(local[members], mode, reference=before)
+        elif mode == 'AXIS_ANGLE':
+            values = rotations.quaternion_to_axis_angle(
+                rotations.quaternion_continuity(local[members]))
         else:
-            values = rotations.quaternion_continuity(local[members])
-            if mode == 'AXIS_ANGLE':
-                values = rotations.quaternion_to_axis_angle(values)
+            values = rotations.quaternion_continuity(local[members], reference=before)
         for slot, member in enumerate(members):
             rotation[member] = values[slot]
     return list(zip(location, rotation))
@@ -643,18 +679,19 @@ def _fin_channels(rotation_mode: str, axis: int, angle_rad: np.ndarray) -> np.nd
 
 def _install(plan: _FishPlan, actions: list) -> None:
     """Assign the new actions, remembering (once) what the objects had before."""
-    _install_action(plan.obj, actions[0], plan.name + ACTION_SUFFIX,
+    _install_action(plan.obj, actions[0], plan.name + ACTION_SUFFIX, plan.object_before,
                     start_matrix=plan.start_matrix)
-    rig_record = plan.obj[RECORD_PROPERTY]
+    fish_record = plan.obj[RECORD_PROPERTY]
     if len(actions) > 1:
-        _install_action(plan.rig, actions[1], plan.name + RIG_ACTION_SUFFIX)
-        rig_record["rig"] = plan.rig
-    elif "rig" in rig_record:
-        clear_bake(rig_record["rig"])
-        del rig_record["rig"]
+        _install_action(plan.rig, actions[1], plan.name + RIG_ACTION_SUFFIX, plan.rig_before)
+        fish_record["rig"] = plan.rig
+    elif fish_record.get("rig") is not None:
+        clear_bake(fish_record["rig"])
+        del fish_record["rig"]
 
 
-def _install_action(obj, action, name: str, start_matrix: np.ndarray | None = None) -> None:
+def _install_action(obj, action, name: str, before: dict[str, list[float]],
+                    start_matrix: np.ndarray | None = None) -> None:
     record = obj.get(RECORD_PROPERTY)
     current, current_slot = keyframes.assigned_action(obj)
     old = record.get("action") if record is not None else None
@@ -673,6 +710,8 @@ def _install_action(obj, action, name: str, start_matrix: np.ndarray | None = No
         record = obj[RECORD_PROPERTY]
     if start_matrix is not None and record.get("start_matrix") is None:
         record["start_matrix"] = [float(v) for v in start_matrix.ravel()]
+    record["channels"] = {str(number): {"path": path, "values": values}
+                          for number, (path, values) in enumerate(before.items())}
     keyframes.assign_action(obj, action, keyframes.own_slot(action))
     record["action"] = action
     if old is not None and old.users == 0:
@@ -683,8 +722,9 @@ def _install_action(obj, action, name: str, start_matrix: np.ndarray | None = No
 def clear_bake(obj: bpy.types.Object) -> bool:
     """Remove what LifeFish baked on ``obj`` (and its rig); False if nothing.
 
-    The object gets back the action (and slot) it had before its first bake;
-    LifeFish's actions are deleted once nothing else uses them.
+    The object gets back the action (and slot) it had before its first bake
+    and the values its keyed channels had then; LifeFish's actions are
+    deleted once nothing else uses them.
     """
     record = obj.get(RECORD_PROPERTY)
     if record is None:
@@ -696,6 +736,11 @@ def clear_bake(obj: bpy.types.Object) -> bool:
         keyframes.assign_action(obj, record.get("previous_action"),
                                 record.get("previous_slot", ""))
     made_animation_data = bool(record.get("made_animation_data", 0))
+    for path, values in _saved_channels(record).items():
+        try:
+            obj.path_resolve(path)[:] = values
+        except (ValueError, TypeError, AttributeError):
+            pass    # the bone is gone or the channel changed size: nothing to give back
     del obj[RECORD_PROPERTY]
     animation = obj.animation_data
     if (made_animation_data and animation is not None and animation.action is None

@@ -300,12 +300,11 @@ def test_clear_bake_of_a_fish_with_no_previous_animation_removes_everything():
     job = job_for([spec_for(fish, fin_bone="")])
     bake.bake(job, trajectory=hand_trajectory(1, job.frame_count))
     assert bake.is_baked(fish)
+    bpy.context.scene.frame_set(30)
     assert bake.clear_bake(fish)
     assert fish.animation_data is None
-    # matrix_basis is whatever the last evaluated frame left; compare the rest.
-    after = snapshot()
-    assert after[0] == before[0]
-    assert {k: v[:4] for k, v in after[1].items()} == {k: v[:4] for k, v in before[1].items()}
+    # The keyed channels get their values from before the bake back.
+    assert snapshot() == before
 
 
 def test_another_action_assigned_after_a_bake_becomes_the_one_to_restore():
@@ -359,7 +358,7 @@ def test_cancel_during_simulation_and_modal_steps_to_the_end():
 def test_full_bake_starts_where_the_artist_put_the_fish_and_matches_the_core():
     rig = new_armature("Fish", location=(0.3, -0.2, 0.6))
     rig.rotation_mode = 'XYZ'
-    rig.rotation_euler = (0.0, 0.0, 0.7)
+    rig.rotation_euler = (0.0, 0.0, 0.7 + 2 * np.pi)
     spec = spec_for(rig, rig, seed=11)
     job = job_for([spec], frame_start=10, frame_end=130)
     messages = []
@@ -377,6 +376,10 @@ def test_full_bake_starts_where_the_artist_put_the_fish_and_matches_the_core():
                         initial_yaw_rad=[0.7 - np.pi / 2], initial_pitch_rad=[0.0], seed=11)
     np.testing.assert_allclose(trajectory.position, expected.position, atol=1e-9)
     assert_placed(job, trajectory, frames=range(10, 131, 11))
+    # The first key is the artist's own value, whole turn included.
+    first_yaw = keyframes.read_fcurve(keyframes.fcurve_for(
+        rig.animation_data.action, rig, "rotation_euler", 2))[1][0]
+    assert first_yaw == pytest.approx(0.7 + 2 * np.pi, abs=1e-5)
 
 
 def bake_keys_of_fixed_job():
