@@ -19,8 +19,7 @@ def add_fish(settings, obj, seed=None, parameters=None, preset=""):
     item.seed = next_seed(settings) if seed is None else seed
     item.parameters.from_parameters(parameters or FishParameters())
     item.preset = preset
-    item.object = obj
-    properties.fill_armature(item)
+    item.object = obj              # its update fills armature and fin bone
     settings.fish_index = len(settings.fish) - 1
     return item
 

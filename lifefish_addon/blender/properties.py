@@ -233,7 +233,7 @@ def _poll_armature(_self, obj):
 
 
 def _on_object_changed(self, _context):
-    if self.object is not None and self.armature is None:
+    if self.object is not None:
         fill_armature(self)
 
 
@@ -292,9 +292,13 @@ def guess_fin_bone(armature):
 
 
 def fill_armature(fish):
-    """Fill a fish item's armature and fin bone from its object."""
+    """Fill a fish item's armature and fin bone from its object (and its
+    name, which the list's filter searches); a fin bone the armature has is
+    kept."""
+    fish.name = fish.object.name if fish.object is not None else ""
     fish.armature = find_armature(fish.object)
-    if not fish.fin_bone:
+    bones = fish.armature.data.bones if fish.armature is not None else ()
+    if fish.fin_bone not in bones:
         fish.fin_bone = guess_fin_bone(fish.armature)
 
 

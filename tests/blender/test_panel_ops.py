@@ -150,6 +150,24 @@ def test_fish_add_takes_the_selected_objects_with_their_rigs(scene):
     assert fish[0].forward_axis == '-Y' and fish[0].up_axis == 'Z'
 
 
+def test_picking_another_object_refills_the_rig(scene):
+    rig = new_armature(scene, "Rig", ["spine", "caudal_fin"])
+    body = new_mesh_object(scene, "Body")
+    body.modifiers.new("Armature", 'ARMATURE').object = rig
+    rig.parent = body
+    plain = new_mesh_object(scene, "Plain")
+    fish = add_fish(scene, plain)[0]
+    assert (fish.name, fish.armature, fish.fin_bone) == ("Plain", None, "")
+    fish.object = body
+    assert (fish.name, fish.armature, fish.fin_bone) == ("Body", rig,
+                                                         "caudal_fin")
+    fish.fin_bone = "spine"                  # the user's choice is kept
+    fish.object = body
+    assert fish.fin_bone == "spine"
+    fish.object = plain
+    assert (fish.armature, fish.fin_bone) == (None, "")
+
+
 def test_fish_add_refuses_nothing_selected_and_duplicates(scene):
     obj = new_mesh_object(scene, "Fish")
     select_only()
