@@ -33,13 +33,30 @@ def test_report_writes_metrics_and_every_plot(tmp_path):
     names = [path.name for path in written]
     assert names == ["metrics.json", *PLOT_NAMES]
     metrics = json.loads((tmp_path / "report" / "metrics.json").read_text())
-    assert metrics == analyze(traj)
+    _assert_same(metrics, analyze(traj))
     for path in written[1:]:
         data = path.read_bytes()
         assert data[:8] == PNG_SIGNATURE
         assert len(data) > 10_000              # a drawn figure, not a blank
     assert sorted(p.name for p in (tmp_path / "report").iterdir()) == sorted(
         names)
+
+
+def _assert_same(actual, expected):
+    """Equal structure and values; floats to 1e-12 (numpy's SIMD sums may
+    differ in the last bit with the memory alignment of an array)."""
+    if isinstance(expected, dict):
+        assert list(actual) == list(expected)
+        for key in expected:
+            _assert_same(actual[key], expected[key])
+    elif isinstance(expected, list):
+        assert len(actual) == len(expected)
+        for a, e in zip(actual, expected):
+            _assert_same(a, e)
+    elif isinstance(expected, float):
+        assert actual == pytest.approx(expected, rel=1e-12, abs=1e-300)
+    else:
+        assert actual == expected
 
 
 def test_report_without_matplotlib_writes_metrics_then_says_how(
