@@ -295,8 +295,9 @@ def main() -> int:
 
     growth_t = {}
     for length in (frames // 4, frames // 2, frames):
-        growth_t[length] = measure_lifefish(10, length)
-        growth_t[length].pop("trajectory")
+        runs = [measure_lifefish(10, length) for _ in range(REPEATS)]
+        growth_t[length] = {name: min(run[name] for run in runs)
+                            for name in ("seconds", "simulation", "write")}
     big = measure_simulation(1000, frames)
     memory = measure_memory(100, frames)
 
@@ -313,7 +314,8 @@ def main() -> int:
           f"{slope(counts, [lifefish[n]['seconds'] for n in counts]):.2f}, simulation "
           f"b = {slope(counts, [lifefish[n]['simulation'] for n in counts]):.2f}, key writing "
           f"b = {slope(counts, [lifefish[n]['write'] for n in counts]):.2f}")
-    print(f"  with T (N = 10, T = {', '.join(map(str, lengths))}): full bake b = "
+    print(f"  with T (N = 10, T = {', '.join(map(str, lengths))}; best of {REPEATS}): "
+          f"full bake b = "
           f"{slope(lengths, [growth_t[t]['seconds'] for t in lengths]):.2f} "
           f"({', '.join(format(growth_t[t]['seconds'], '.3f') for t in lengths)} s), key writing "
           f"b = {slope(lengths, [growth_t[t]['write'] for t in lengths]):.2f}")

@@ -387,7 +387,7 @@ def _is_animated(obj) -> bool:
 def _delta_rotation(obj) -> np.ndarray:
     """(4,) quaternion of the delta rotation Blender applies in this mode."""
     if obj.rotation_mode == 'AXIS_ANGLE':
-        return np.array([1.0, 0.0, 0.0, 0.0])     # Blender has none for axis-angle
+        return np.array([1.0, 0.0, 0.0, 0.0])     # no delta axis-angle in Blender's RNA
     if obj.rotation_mode == 'QUATERNION':
         return rotations.quaternion_normalize(np.array(obj.delta_rotation_quaternion))
     matrix = rotations.euler_to_matrix(np.array(obj.delta_rotation_euler), obj.rotation_mode)

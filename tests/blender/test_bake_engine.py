@@ -229,17 +229,21 @@ def test_fish_without_fin_bone_still_moves():
     assert_placed(job, trajectory)
 
 
-def test_parented_fish_with_delta_transforms_is_placed_in_the_world():
+@pytest.mark.parametrize("rotation_mode", ['YXZ', 'QUATERNION', 'AXIS_ANGLE'])
+def test_parented_fish_with_delta_transforms_is_placed_in_the_world(rotation_mode):
     parent = new_empty("Parent", location=(0.3, -0.2, 0.1))
     parent.rotation_euler = (0.2, -0.4, 1.1)
     parent.scale = (2.0, 2.0, 2.0)
     fish = new_armature("Child", location=(0.0, 0.0, 0.0))
-    fish.rotation_mode = 'YXZ'
+    fish.rotation_mode = rotation_mode
     fish.parent = parent
     fish.matrix_parent_inverse = Matrix(np.linalg.inv(np.array(parent.matrix_basis)).tolist())
     fish.location = (0.1, 0.2, 0.3)
     fish.delta_location = (0.05, 0.0, -0.02)
+    # Blender uses the delta of the object's rotation mode (none for axis-angle).
     fish.delta_rotation_euler = (0.0, 0.3, -0.2)
+    fish.delta_rotation_quaternion = rotations.quaternion_from_axis_angle(
+        [0.3, -0.5, 0.8], 0.7).tolist()
     fish.scale = (0.7, 0.7, 1.3)
     job = job_for([spec_for(fish, fish)])
     trajectory = hand_trajectory(1, job.frame_count, seed=5)
