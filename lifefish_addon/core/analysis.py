@@ -37,6 +37,9 @@ ACCELERATION_BINS = 41
 DWELL_BINS = 20
 """Number of histogram bins of the dwell times per module."""
 
+SPECTRUM_FISH_CHUNK = 50
+"""Fish whose spectra are computed together (bounds the memory in use)."""
+
 
 # --- statistics -----------------------------------------------------------
 
@@ -148,15 +151,25 @@ def loglog_slope(freqs: Any, psd: Any, fmin: float, fmax: float) -> float:
 
 def position_spectrum(traj: Trajectory) -> tuple[np.ndarray, np.ndarray]:
     """Fig. 2 / 10 top: PSD of the position (m^2/Hz), x+y+z, mean over fish."""
-    position = np.moveaxis(traj.position, 1, -1)          # (N, 3, T)
-    freqs, psd = welch_psd(position, traj.fps)
-    return freqs, psd.sum(axis=1).mean(axis=0)
+    return _mean_over_fish_psd(np.moveaxis(traj.position, 1, -1), traj.fps)
 
 
 def speed_spectrum(traj: Trajectory) -> tuple[np.ndarray, np.ndarray]:
     """Fig. 10 bottom: PSD of the speed ((L/s)^2/Hz), mean over fish."""
-    freqs, psd = welch_psd(speed_body_lengths(traj), traj.fps)
-    return freqs, psd.mean(axis=0)
+    return _mean_over_fish_psd(speed_body_lengths(traj), traj.fps)
+
+
+def _mean_over_fish_psd(signals: np.ndarray, fs: float
+                        ) -> tuple[np.ndarray, np.ndarray]:
+    """Welch PSD of (N, ..., T) signals, summed over the middle axes and
+    averaged over fish, :data:`SPECTRUM_FISH_CHUNK` fish at a time so the
+    segment arrays stay small."""
+    total = None
+    for start in range(0, signals.shape[0], SPECTRUM_FISH_CHUNK):
+        freqs, psd = welch_psd(signals[start:start + SPECTRUM_FISH_CHUNK], fs)
+        chunk = psd.reshape(psd.shape[0], -1, psd.shape[-1]).sum(axis=(0, 1))
+        total = chunk if total is None else total + chunk
+    return freqs, total / signals.shape[0]
 
 
 def fit_band(freqs: np.ndarray) -> tuple[float, float]:

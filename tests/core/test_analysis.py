@@ -334,3 +334,23 @@ def test_analyze_refuses_a_trajectory_too_short():
     traj = make_trajectory(np.ones((1, 2)), np.zeros((1, 2)), np.zeros((1, 2)))
     with pytest.raises(AnalysisError, match="at least 3 samples"):
         analyze(traj)
+
+
+def test_spectra_average_over_fish_in_chunks(monkeypatch):
+    fps, samples = 24.0, 961
+    rng = np.random.default_rng(12)
+    speed = 0.05 * (2 + np.abs(np.cumsum(rng.normal(0, 0.05, (7, samples)), 1)))
+    yaw = np.cumsum(rng.normal(0, 0.05, (7, samples)), axis=1)
+    traj = make_trajectory(speed, yaw, np.zeros((7, samples)), fps=fps)
+    freqs, whole = analysis.speed_spectrum(traj)
+    _, each = welch_psd(speed / 0.05, fps)
+    np.testing.assert_allclose(whole, each.mean(axis=0), rtol=1e-12)
+    _, position = analysis.position_spectrum(traj)
+    monkeypatch.setattr(analysis, "SPECTRUM_FISH_CHUNK", 3)   # 3 + 3 + 1 fish
+    np.testing.assert_allclose(analysis.speed_spectrum(traj)[1], whole,
+                               rtol=1e-12)
+    np.testing.assert_allclose(analysis.position_spectrum(traj)[1], position,
+                               rtol=1e-12)
+    _, axes = welch_psd(np.moveaxis(traj.position, 1, -1), fps)
+    np.testing.assert_allclose(position, axes.sum(axis=1).mean(axis=0),
+                               rtol=1e-12)
