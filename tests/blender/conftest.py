@@ -18,13 +18,11 @@ written by the tests never touch the real user's files.
 """
 
 import atexit
-import importlib
 import os
 import shutil
 import subprocess
 import sys
 import tempfile
-import zipfile
 from pathlib import Path
 
 import pytest
@@ -35,12 +33,12 @@ if "bpy" not in sys.modules:
     atexit.register(shutil.rmtree, _USER_RESOURCES, ignore_errors=True)
 
 bpy = pytest.importorskip("bpy")
-import addon_utils  # noqa: E402  (part of Blender's Python, after bpy)
+
+from extension_install import (EXTENSION_ID, PACKAGE,  # noqa: E402,F401
+                               addon_module, ensure_installed, uninstall,
+                               unpack)
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
-REPO_MODULE = "lifefish_test"
-EXTENSION_ID = "lifefish"
-PACKAGE = f"bl_ext.{REPO_MODULE}.{EXTENSION_ID}"
 ZIP_NAME = "lifefish-0.1.0.zip"
 
 
@@ -59,11 +57,6 @@ def run_blender_ext(*arguments):
     return subprocess.run([sys.executable, str(blender_ext_script()),
                            *map(str, arguments)],
                           capture_output=True, text=True, timeout=300)
-
-
-def addon_module(name):
-    """A module of the installed add-on, e.g. ``addon_module("blender.bake")``."""
-    return importlib.import_module(f"{PACKAGE}.lifefish_addon.{name}")
 
 
 @pytest.fixture(scope="session")
@@ -87,38 +80,14 @@ class Installed:
         self.package = PACKAGE
 
 
-def ensure_installed(repository_dir):
-    """The test repository present and the extension enabled.
-
-    Tests of other modules reset Blender with ``read_factory_settings``,
-    which drops the repository and disables the extension; this puts both
-    back, as a user re-adding the repository would.
-    """
-    repos = bpy.context.preferences.extensions.repos
-    if REPO_MODULE not in [repo.module for repo in repos]:
-        repos.new(name="LifeFish Test", module=REPO_MODULE,
-                  custom_directory=str(repository_dir))
-    if PACKAGE not in bpy.context.preferences.addons:
-        errors = []
-        module = addon_utils.enable(PACKAGE, default_set=True,
-                                    handle_error=errors.append)
-        assert not errors, errors
-        assert module is not None
-
-
 @pytest.fixture(scope="session")
 def installed(built_zip, tmp_path_factory):
     """The built zip installed into a temporary repository and enabled."""
     repository_dir = tmp_path_factory.mktemp("extensions")
-    with zipfile.ZipFile(built_zip) as archive:
-        archive.extractall(repository_dir / EXTENSION_ID)
+    unpack(built_zip, repository_dir)
     ensure_installed(repository_dir)
     yield Installed(sys.modules[PACKAGE], repository_dir)
-    addon_utils.disable(PACKAGE, default_set=True)
-    repos = bpy.context.preferences.extensions.repos
-    for repo in list(repos):
-        if repo.module == REPO_MODULE:
-            repos.remove(repo)
+    uninstall()
 
 
 @pytest.fixture

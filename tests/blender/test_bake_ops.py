@@ -2,13 +2,17 @@
 core simulation, non-destructiveness, undo, determinism and bad input."""
 
 import math
+import subprocess
+import sys
+from pathlib import Path
 
 import bpy
 import numpy as np
 import pytest
 from mathutils import Quaternion, Vector
 
-from conftest import addon_module
+import extension_install
+from conftest import REPO_ROOT, addon_module
 
 TOLERANCE = 1e-4
 """World position (m), orientation (unit vectors) and fin angle (rad)."""
@@ -133,6 +137,34 @@ def test_same_seeds_give_the_same_keys_and_other_seeds_do_not(scene):
     first, again, other = baked_keys(4), baked_keys(4), baked_keys(5)
     assert first == again
     assert first != other
+
+
+def other_blender_pythons():
+    here = Path(sys.prefix).resolve()
+    return [python for python in sorted(REPO_ROOT.glob(".venvs/bpy-*/bin/python"))
+            if python.parents[1].resolve() != here]
+
+
+def test_demo_keys_are_identical_on_every_installed_blender(scene, built_zip,
+                                                            tmp_path):
+    """The same zip installed in each Blender version, the same demo baked
+    through the operators: bit-identical keys."""
+    others = other_blender_pythons()
+    if not others:
+        pytest.skip("no other bpy environment in .venvs to compare with")
+    mine = extension_install.demo_keys()
+    assert len(mine) == extension_install.DEMO_FISH * (3 + 3 + 4)
+    for python in others:
+        output = tmp_path / f"{python.parents[1].name}.npz"
+        process = subprocess.run(
+            [str(python), extension_install.__file__, str(built_zip),
+             str(output)], capture_output=True, text=True, timeout=600)
+        assert process.returncode == 0, process.stderr[-2000:]
+        with np.load(output) as theirs:
+            assert sorted(theirs.files) == sorted(mine), python
+            for name, keys in mine.items():
+                np.testing.assert_array_equal(theirs[name], np.array(keys),
+                                              err_msg=f"{python}: {name}")
 
 
 # --- non-destructive -----------------------------------------------------------------
