@@ -98,8 +98,9 @@ class LIFEFISH_OT_fish_select(bpy.types.Operator):
 
 
 class LIFEFISH_OT_normalize_rows(bpy.types.Operator):
-    """Scale each row of the transition matrices to sum to 1 (a row of zeros
-    becomes 'stay in this module')"""
+    """Scale each row of the transition matrices, and the initial
+    distribution, to sum to 1 (a row of zeros becomes 'stay in this module',
+    an initial distribution of zeros 'start accelerating')"""
 
     bl_idname = "lifefish.normalize_rows"
     bl_label = "Normalize Rows"
@@ -118,9 +119,11 @@ class LIFEFISH_OT_normalize_rows(bpy.types.Operator):
         settings = context.scene.lifefish
         targets = settings.fish if self.all_fish else [settings.active_fish]
         for item in targets:
+            group = item.parameters
             for name in matrix_field_names():
-                item.parameters.set_matrix(
-                    name, normalize_rows(item.parameters.matrix(name)))
+                group.set_matrix(name, normalize_rows(group.matrix(name)))
+            group.initial_distribution = normalize_rows(
+                [group.initial_values()])[0]
         return {'FINISHED'}
 
 

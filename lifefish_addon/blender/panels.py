@@ -205,12 +205,21 @@ class LIFEFISH_PT_behaviour(_LifeFishPanel, bpy.types.Panel):
         group = fish.parameters
         valid = [draw_matrix(layout, group, name)
                  for name in core_parameters.matrix_field_names()]
+        column = layout.column()
+        column.use_property_split = True
+        column.prop(group, "initial_distribution")
+        initial_sum = sum(group.initial_values())
+        if not row_sum_ok(initial_sum):
+            row = column.row()
+            row.alert = True
+            row.label(text=f"Initial distribution sums to {initial_sum:.3f}",
+                      icon='ERROR')
+            valid.append(False)
         if not all(valid):
             layout.label(text="A row does not sum to 1", icon='ERROR')
         layout.operator("lifefish.normalize_rows", icon='NORMALIZE_FCURVES')
         column = layout.column()
         column.use_property_split = True
-        column.prop(group, "initial_distribution")
         for name in _BEHAVIOUR_FIELDS:
             draw_parameter(column, group, name)
 

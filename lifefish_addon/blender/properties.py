@@ -149,7 +149,7 @@ def _to_parameters(self):
                              for x in getattr(self, matrix_row_name(name, r))]
                             for r in range(MODULE_COUNT)]
         elif name == "initial_distribution":
-            values[name] = [_float32_decimal(x) for x in getattr(self, name)]
+            values[name] = _initial_values(self)
         elif (spec.metadata["optional"]
               and not getattr(self, optional_flag_name(name))):
             values[name] = None
@@ -184,6 +184,11 @@ def _matrix(self, name):
                      for row in range(MODULE_COUNT)], dtype=float)
 
 
+def _initial_values(self):
+    """The initial distribution with the values :meth:`to_parameters` uses."""
+    return [_float32_decimal(x) for x in self.initial_distribution]
+
+
 def _set_matrix(self, name, matrix):
     for row in range(MODULE_COUNT):
         setattr(self, matrix_row_name(name, row), tuple(matrix[row]))
@@ -197,6 +202,7 @@ LIFEFISH_PG_parameters = type(
         "from_parameters": _from_parameters,
         "matrix": _matrix,
         "set_matrix": _set_matrix,
+        "initial_values": _initial_values,
     })
 
 

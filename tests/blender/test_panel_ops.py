@@ -208,6 +208,17 @@ def test_normalize_rows_fixes_a_bad_row(scene):
     assert result.free_transition == parameters.FishParameters().free_transition
 
 
+def test_initial_distribution_flagged_and_normalized(scene):
+    fish = add_fish(scene, new_mesh_object(scene, "Fish"))[0]
+    fish.parameters.initial_distribution = (0.2, 0.2, 0.2, 0.2)
+    labels = [call.text for call in draw(bpy.types.LIFEFISH_PT_behaviour)
+              if call.function == "label" and call.icon == 'ERROR']
+    assert "Initial distribution sums to 0.800" in labels
+    assert bpy.ops.lifefish.normalize_rows() == {'FINISHED'}
+    assert fish.parameters.to_parameters().initial_distribution == \
+        (0.25, 0.25, 0.25, 0.25)
+
+
 # --- parameter properties ------------------------------------------------------
 
 def test_parameter_properties_follow_the_core_metadata(installed):
