@@ -490,6 +490,11 @@ class BakeRun:
         self._check_open()
         while not self.done:
             self._work_unit()
+        for plan in self._plans:
+            if not all(_exists(obj) for obj in (plan.obj, plan.rig) if obj is not None):
+                self.cancel()
+                raise BakeError(f"'{plan.name}' or its armature was deleted during the "
+                                f"bake; nothing was changed")
         begin = time.perf_counter()
         for plan, actions in zip(self._plans, self._new_actions):
             _install(plan, actions)
@@ -521,6 +526,15 @@ class BakeRun:
             raise BakeError("this bake was cancelled")
         if self._finished:
             raise BakeError("this bake is already finished")
+
+
+def _exists(id_data) -> bool:
+    """False once Blender has freed the ID behind this Python object."""
+    try:
+        id_data.name
+    except ReferenceError:
+        return False
+    return True
 
 
 def _new_simulation(job: BakeJob, plans: list[_FishPlan], duration_s: float) -> Simulation:

@@ -339,6 +339,21 @@ def test_cancel_leaves_everything_as_it_was():
         run.step()
 
 
+def test_a_fish_deleted_during_a_modal_bake_cancels_it():
+    keep = new_empty("Keep")
+    doomed = new_empty("Doomed", location=(0.1, 0.0, 0.4))
+    job = job_for([spec_for(keep, fin_bone=""), spec_for(doomed, fin_bone="")])
+    before = snapshot()
+    run = bake.BakeRun(job, trajectory=hand_trajectory(2, job.frame_count))
+    while not run.done:
+        run.step()
+    bpy.data.objects.remove(doomed)
+    del before[1]["Doomed"]
+    with pytest.raises(bake.BakeError, match="'Doomed' or its armature was deleted"):
+        run.finish()
+    assert snapshot() == before
+
+
 def test_cancel_during_simulation_and_modal_steps_to_the_end():
     fish = new_empty("Fish")
     job = job_for([spec_for(fish, fin_bone="")], frame_end=120)
