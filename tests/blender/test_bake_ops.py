@@ -115,6 +115,15 @@ def test_bake_then_frame_set_matches_the_core(aquarium):
     assert expected.fin_angle.min() < -0.05 < 0.05 < expected.fin_angle.max()
 
 
+def test_headless_invoke_bakes_synchronously_with_progress_lines(aquarium,
+                                                                capfd):
+    assert bpy.app.background
+    assert bpy.ops.lifefish.bake('INVOKE_DEFAULT') == {'FINISHED'}
+    assert "LifeFish bake: 100.0 %" in capfd.readouterr().out
+    assert all(item.object.animation_data.action is not None
+               for item in aquarium.lifefish.fish)
+
+
 def test_each_fish_gets_its_own_named_action(aquarium):
     assert bpy.ops.lifefish.bake() == {'FINISHED'}
     for item in aquarium.lifefish.fish:
