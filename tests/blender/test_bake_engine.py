@@ -298,6 +298,25 @@ def test_previous_action_is_kept_restored_and_rebake_does_not_stack():
     assert not bake.clear_bake(fish)
 
 
+def test_the_previous_slot_of_a_shared_action_comes_back():
+    fish = new_empty("Fish")
+    buddy = new_empty("Buddy", location=(0.2, 0.0, 0.5))
+    shared = keyframes.new_action_for(buddy, "Shared")
+    if not keyframes.is_slotted(shared):
+        pytest.skip("actions have no slots before Blender 4.4")
+    fish_slot = shared.slots.new('OBJECT', "Fish")
+    keyframes.assign_action(fish, shared, fish_slot)
+    keyframes.write_fcurve(keyframes.fcurve_for(shared, fish, "location", 2),
+                           np.array([1.0, 48.0]), np.array([0.3, 0.6]))
+    before = snapshot()
+    job = job_for([spec_for(fish, fin_bone="")])
+    bake.bake(job, trajectory=hand_trajectory(1, job.frame_count))
+    assert keyframes.assigned_action(buddy) == (shared, shared.slots[0].identifier)
+    assert bake.clear_bake(fish)
+    assert keyframes.assigned_action(fish) == (shared, fish_slot.identifier)
+    assert snapshot() == before
+
+
 def test_clear_bake_of_a_fish_with_no_previous_animation_removes_everything():
     fish = new_empty("Fresh")
     before = snapshot()
