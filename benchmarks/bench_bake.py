@@ -286,7 +286,8 @@ def main() -> int:
               f"{ours['write'] / floor['seconds']:>10.2f}x")
     print(f"* keyframe_insert timed on {BASELINE_FISH} fish over all {frames} frames "
           f"({rows[-1][3]['timed_seconds']:.2f} s for N = 100) and scaled by N / "
-          f"{BASELINE_FISH}; it is linear in the fish (one action each).")
+          f"{BASELINE_FISH}; linear in the fish (one action each): 1 fish took "
+          f"{rows[0][3]['timed_seconds']:.2f} s.")
     print("  The baseline and the floor exclude the simulation; LifeFish includes it.")
     print(f"  LifeFish and floor: best of {REPEATS} runs (LifeFish write: its best write "
           f"time); keyframe_insert and nla.bake: one run.")
