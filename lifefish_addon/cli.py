@@ -270,13 +270,13 @@ def _addon_registered(bpy) -> Iterator[None]:
 
 
 def _progress_printer(label: str):
-    """A ``progress(fraction, message)`` callback printing a line at every 10 %."""
+    """A ``progress(fraction, message)`` callback printing a line per 10 %."""
     state = {"next": 0.0, "start": time.monotonic()}
 
-    def progress(fraction: float, _message: str = "") -> None:
+    def progress(fraction: float, message: str) -> None:
         if fraction >= state["next"] - 1e-9:
             elapsed = time.monotonic() - state["start"]
-            _say(f"{label} {100.0 * fraction:5.1f} %  ({elapsed:.1f} s)")
+            _say(f"{label} {100.0 * fraction:5.1f} %  {elapsed:6.1f} s  {message}")
             state["next"] = (int(fraction * 10 + 1e-9) + 1) / 10.0
     return progress
 
@@ -321,21 +321,43 @@ def _save_blend_copy(bpy, target: Path) -> None:
         raise CliError(f"{target}: Blender did not write the file")
 
 
-def _bake_scene(bpy, scene, objects, preset, seed, frames, label: str):
-    """Build the bake job from the scene and bake it; returns the trajectory."""
-    from .blender import bake as bake_module
-    from .blender import jobs
-    job, notes = jobs.job_from_scene(scene, objects=objects, preset=preset,
-                                     seed=seed, frames=frames)
-    for note in notes:
-        _say(note)
-    return bake_module.bake(job, progress=_progress_printer(label)).trajectory
+def _save_baked(bpy, target: Path, traj: Trajectory) -> None:
+    """Save the open file to ``target`` and its trajectory beside it.
+
+    Both are written under temporary names in the target's own folder (so
+    relative paths in the file stay valid) and renamed into place at the end.
+    """
+    folder = target.resolve().parent
+    folder.mkdir(parents=True, exist_ok=True)
+    partial_blend = folder / f".{target.stem}.{os.getpid()}.partial.blend"
+    partial_npz = folder / f".{target.stem}.{os.getpid()}.partial.npz"
+    try:
+        _save_blend_copy(bpy, partial_blend)
+        traj.save_npz(partial_npz)
+        os.replace(partial_npz, trajectory_path_for(target))
+        os.replace(partial_blend, target)
+    finally:
+        partial_blend.unlink(missing_ok=True)
+        partial_npz.unlink(missing_ok=True)
+
+
+def _bake_scene(scene, objects, preset, seed, frames):
+    """Build the bake job from the scene and bake it; returns the BakeResult."""
+    from .blender import bake, jobs
+    try:
+        job, notes = jobs.job_from_scene(scene, objects=objects, preset=preset,
+                                         seed=seed, frames=frames)
+        for note in notes:
+            _say(note)
+        return bake.bake(job, progress=_progress_printer("baking"))
+    except bake.BakeError as error:
+        raise CliError(f"bake: {_one_line(error)}") from None
 
 
 def _run_bake(args) -> int:
     blend = _existing_file(args.file, (".blend",), "a .blend file")
     if args.in_place == (args.output is not None):
-        raise UsageError(f"{PROG} bake: give exactly one of --output OUT.blend and --in-place")
+        raise UsageError(f"bake: give exactly one of --output OUT.blend and --in-place")
     target = blend if args.in_place else Path(args.output)
     if not args.in_place:
         if target.suffix.lower() != ".blend":
@@ -351,15 +373,9 @@ def _run_bake(args) -> int:
     with _addon_registered(bpy):
         scene = bpy.context.scene
         objects = _selected_objects(bpy, args, blend)
-        started = time.monotonic()
-        traj = _bake_scene(bpy, scene, objects, args.preset, args.seed,
-                           tuple(args.frames) if args.frames else None, "baking")
-        _say(f"baked {traj.fish_count} fish, {traj.sample_count} frames "
-             f"in {time.monotonic() - started:.1f} s")
-        with _staging_dir(target) as staging:
-            _save_blend_copy(bpy, staging / target.name)
-            traj.save_npz(staging / trajectory_path_for(target).name)
-            _publish(staging, target.parent)
+        result = _bake_scene(scene, objects, args.preset, args.seed,
+                             tuple(args.frames) if args.frames else None)
+        _save_baked(bpy, target, result.trajectory)
     _say(f"saved {target} and {trajectory_path_for(target).name}")
     return 0
 
@@ -372,7 +388,9 @@ def _run_demo(args) -> int:
         presets.load_preset(args.preset)
     bpy = _import_bpy()
     from .blender import demo_rig, preview
-    bpy.ops.wm.read_factory_settings(use_empty=True)
+    # An empty scene; unlike read_factory_settings this keeps the preferences,
+    # so inside Blender the LifeFish extension stays enabled.
+    bpy.ops.wm.read_homefile(use_empty=True, use_factory_startup=True)
     with _addon_registered(bpy), _staging_dir(target) as staging:
         scene = bpy.context.scene
         scene.render.fps, scene.render.fps_base = DEMO_FPS, 1.0
@@ -381,7 +399,7 @@ def _run_demo(args) -> int:
         demo_rig.build_aquarium(scene, args.fish, args.preset, args.seed)
         _say(f"built the aquarium: {args.fish} fish, frames "
              f"{scene.frame_start}-{scene.frame_end} at {DEMO_FPS} fps")
-        traj = _bake_scene(bpy, scene, None, None, None, None, "baking")
+        traj = _bake_scene(scene, None, None, None, None).trajectory
         _save_blend_copy(bpy, staging / "demo.blend")
         traj.save_npz(staging / ("demo" + TRAJECTORY_SUFFIX))
         _say("rendering the preview video (Workbench)")

@@ -5,6 +5,7 @@ a few run ``python -m lifefish_addon`` as a user would.
 """
 
 import json
+import os
 import subprocess
 import sys
 import tomllib
@@ -27,7 +28,7 @@ FPS = 24
 def run_module(*args, cwd):
     """``python -m lifefish_addon ARGS`` in a subprocess."""
     return subprocess.run([sys.executable, "-m", "lifefish_addon", *map(str, args)],
-                          cwd=cwd, env={"PYTHONPATH": str(REPO_ROOT), "PATH": "/usr/bin:/bin"},
+                          cwd=cwd, env={**os.environ, "PYTHONPATH": str(REPO_ROOT)},
                           capture_output=True, text=True, timeout=300)
 
 

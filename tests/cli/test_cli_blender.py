@@ -1,0 +1,232 @@
+"""Headless end to end, with Blender as a module: bake, demo, report.
+
+Each command runs as a user runs it, ``python -m lifefish_addon ...`` in its
+own process (a bake opens and replaces the whole Blender file in memory), and
+the results are checked by opening the written .blend in another process.
+"""
+
+import hashlib
+import json
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("bpy")
+
+from lifefish_addon.core.trajectory import Trajectory  # noqa: E402
+
+REPO_ROOT = Path(__file__).resolve().parents[2]
+
+FRAME_END = 36
+"""The test scenes run frames 1-36 (1.5 s at 24 fps): short, but many keys."""
+
+POSITION_TOLERANCE_M = 1e-4
+"""Baked world positions match the trajectory to this (the issue's bound)."""
+
+
+def _environment(cwd: Path) -> dict[str, str]:
+    # Blender takes its working folder from $PWD, which subprocess's cwd does not set.
+    return {**os.environ, "PYTHONPATH": str(REPO_ROOT), "PWD": str(cwd)}
+
+
+def run_python(code: str, cwd: Path, timeout: int = 600) -> subprocess.CompletedProcess:
+    """Run Blender-module Python code in a fresh process with the repo importable."""
+    # Ends with os._exit: bpy 4.2 and 4.5 can crash or hang in their exit-time
+    # destructors once the add-on has been registered (see tests/conftest.py).
+    script = (f"import os, sys\nsys.path.insert(0, {str(REPO_ROOT)!r})\n"
+              + textwrap.dedent(code)
+              + "\nsys.stdout.flush()\nsys.stderr.flush()\nos._exit(0)\n")
+    return subprocess.run([sys.executable, "-c", script], cwd=cwd, env=_environment(cwd),
+                          capture_output=True, text=True, timeout=timeout)
+
+
+def run_cli(*args, cwd: Path, timeout: int = 900) -> subprocess.CompletedProcess:
+    """``python -m lifefish_addon ARGS`` in a fresh process."""
+    return subprocess.run([sys.executable, "-m", "lifefish_addon", *map(str, args)],
+                          cwd=cwd, env=_environment(cwd),
+                          capture_output=True, text=True, timeout=timeout)
+
+
+def sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def folder_state(folder: Path) -> dict[str, str]:
+    return {path.name: sha256(path) for path in sorted(folder.iterdir()) if path.is_file()}
+
+
+@pytest.fixture(scope="module")
+def scenes(tmp_path_factory) -> Path:
+    """aquarium.blend (LifeFish settings, 3 fish, not baked) and plain.blend
+    (two cubes in a collection 'School', never seen by LifeFish)."""
+    folder = tmp_path_factory.mktemp("scenes")
+    result = run_python(f"""
+        import bpy
+        import lifefish_addon
+        from lifefish_addon.blender import demo_rig
+        bpy.ops.wm.read_factory_settings(use_empty=True)
+        lifefish_addon.register()
+        scene = bpy.context.scene
+        scene.frame_start, scene.frame_end = 1, {FRAME_END}
+        demo_rig.build_aquarium(scene, fish_count=3, preset="P3", seed=5)
+        bpy.ops.wm.save_as_mainfile(filepath={str(folder / "aquarium.blend")!r})
+        lifefish_addon.unregister()
+
+        bpy.ops.wm.read_factory_settings(use_empty=True)
+        scene = bpy.context.scene
+        scene.frame_start, scene.frame_end = 1, {FRAME_END}
+        school = bpy.data.collections.new("School")
+        scene.collection.children.link(school)
+        for index in range(2):
+            mesh = bpy.data.meshes.new(f"Cube {{index}}")
+            mesh.from_pydata([(x, y, z) for x in (-0.02, 0.02) for y in (-0.01, 0.01)
+                              for z in (-0.01, 0.01)], [], [])
+            cube = bpy.data.objects.new(f"Cube {{index}}", mesh)
+            cube.location = (0.1 * index, 0.05, 0.0)
+            school.objects.link(cube)
+        bpy.ops.wm.save_as_mainfile(filepath={str(folder / "plain.blend")!r})
+    """, cwd=folder)
+    assert result.returncode == 0, result.stderr
+    return folder
+
+
+def baked_positions(blend: Path, names: list[str] | None, frames: list[int]) -> dict:
+    """Open a baked file; per fish object (the LifeFish list, or ``names``):
+    its action's name and its world position at each of ``frames``."""
+    result = run_python(f"""
+        import json
+        import bpy
+        import lifefish_addon
+        bpy.ops.wm.open_mainfile(filepath={str(blend)!r})
+        lifefish_addon.register()
+        scene = bpy.context.scene
+        names = {names!r}
+        if names is None:
+            names = [item.object.name for item in scene.lifefish.fish]
+        out = {{}}
+        for name in names:
+            obj = bpy.data.objects[name]
+            action = obj.animation_data.action if obj.animation_data else None
+            out[name] = {{"action": action.name if action else None, "positions": []}}
+        for frame in {frames!r}:
+            scene.frame_set(frame)
+            for name in names:
+                position = bpy.data.objects[name].matrix_world.translation
+                out[name]["positions"].append(list(position))
+        print("RESULT " + json.dumps(out))
+        lifefish_addon.unregister()
+    """, cwd=blend.parent)
+    assert result.returncode == 0, result.stderr
+    line = [line for line in result.stdout.splitlines() if line.startswith("RESULT ")][-1]
+    return json.loads(line.removeprefix("RESULT "))
+
+
+def assert_baked_as_trajectory(fish: dict, traj: Trajectory, frames: list[int]) -> None:
+    assert traj.fish_count == len(fish)
+    assert traj.sample_count == FRAME_END
+    for index, (name, baked) in enumerate(fish.items()):
+        assert baked["action"] == f"{name}_LifeFish"
+        expected = traj.position[index, [frame - 1 for frame in frames]]
+        np.testing.assert_allclose(baked["positions"], expected, atol=POSITION_TOLERANCE_M,
+                                   err_msg=name)
+    assert np.ptp(traj.position, axis=1).max() > 0.01, "the fish did not move"
+
+
+def test_bake_a_lifefish_file_then_open_the_output(scenes, tmp_path):
+    source = scenes / "aquarium.blend"
+    before = sha256(source)
+    output = tmp_path / "baked.blend"
+    result = run_cli("bake", source, "--output", output, cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert "100.0 %" in result.stdout
+    assert sha256(source) == before
+    traj = Trajectory.load_npz(tmp_path / "baked.lifefish.npz")
+    assert sorted(path.name for path in tmp_path.iterdir()) == [
+        "baked.blend", "baked.lifefish.npz"]
+    frames = [1, 2, FRAME_END // 2, FRAME_END]
+    assert_baked_as_trajectory(baked_positions(output, None, frames), traj, frames)
+
+
+def test_bake_a_file_that_never_saw_lifefish(scenes, tmp_path):
+    source = scenes / "plain.blend"
+    before = sha256(source)
+    output = tmp_path / "school.blend"
+    result = run_cli("bake", source, "--collection", "School", "--preset", "P1",
+                     "--seed", "3", "--output", output, cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert "default tank" in result.stdout
+    assert "Cube 0: not in the LifeFish list" in result.stdout
+    assert sha256(source) == before
+    traj = Trajectory.load_npz(tmp_path / "school.lifefish.npz")
+    frames = [1, FRAME_END]
+    baked = baked_positions(output, ["Cube 0", "Cube 1"], frames)
+    assert_baked_as_trajectory(baked, traj, frames)
+
+
+def test_bake_options_objects_frames_and_in_place(scenes, tmp_path):
+    target = tmp_path / "shot.blend"
+    target.write_bytes((scenes / "plain.blend").read_bytes())
+    before = sha256(target)
+    result = run_cli("bake", target, "--objects", "Cube 1", "--frames", "1", "12",
+                     "--in-place", cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert sha256(target) != before
+    traj = Trajectory.load_npz(tmp_path / "shot.lifefish.npz")
+    assert traj.fish_count == 1 and traj.sample_count == 12
+    baked = baked_positions(target, ["Cube 1", "Cube 0"], [1, 12])
+    assert baked["Cube 1"]["action"] == "Cube 1_LifeFish"
+    np.testing.assert_allclose(baked["Cube 1"]["positions"], traj.position[0, [0, 11]],
+                               atol=POSITION_TOLERANCE_M)
+    assert baked["Cube 0"]["action"] is None
+
+
+BAKE_ERRORS = {
+    "unknown collection": (["--collection", "Nope", "--output", "out.blend"], "Nope"),
+    "unknown object": (["--objects", "Cube 0,Ghost", "--output", "out.blend"], "Ghost"),
+    "bad preset": (["--objects", "Cube 0", "--preset", "no_such_fish", "--output",
+                    "out.blend"], "no_such_fish"),
+    "no fish in the file": (["--output", "out.blend"], "no fish"),
+    "inverted frames": (["--objects", "Cube 0", "--frames", "20", "10", "--output",
+                         "out.blend"], "--frames"),
+    "output is the input": (["--output", "{source}"], "--in-place"),
+    "output and in place": (["--output", "out.blend", "--in-place"], "--in-place"),
+}
+
+
+@pytest.mark.parametrize("args, named", BAKE_ERRORS.values(), ids=BAKE_ERRORS.keys())
+def test_bake_errors_are_one_line_and_touch_nothing(scenes, tmp_path, args, named):
+    source = tmp_path / "plain.blend"
+    source.write_bytes((scenes / "plain.blend").read_bytes())
+    before = folder_state(tmp_path)
+    result = run_cli("bake", source, *[arg.format(source=source) for arg in args], cwd=tmp_path)
+    assert result.returncode != 0
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    assert lines[0].startswith("lifefish: error: ") and named in lines[0]
+    assert folder_state(tmp_path) == before
+    assert [path.name for path in tmp_path.iterdir()] == ["plain.blend"]
+
+
+def test_demo_writes_blend_video_trajectory_and_report(tmp_path):
+    output = tmp_path / "out"
+    result = run_cli("demo", "--output", output, "--fish", "2", "--seconds", "2", "--seed", "4",
+                     cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    names = {path.name for path in output.iterdir()}
+    assert {"demo.blend", "demo.mp4", "demo.lifefish.npz", "metrics.json",
+            "trajectory.png", "spectra.png"} <= names
+    video = (output / "demo.mp4").read_bytes()
+    assert len(video) > 1000 and video[4:8] == b"ftyp"
+    traj = Trajectory.load_npz(output / "demo.lifefish.npz")
+    assert traj.fish_count == 2 and traj.sample_count == 2 * 24 + 1
+    assert json.loads((output / "metrics.json").read_text())["fish"] == 2
+    assert [path.name for path in tmp_path.iterdir()] == ["out"]
+    report = run_cli("report", output / "demo.blend", "--output", tmp_path / "again", cwd=tmp_path)
+    assert report.returncode == 0, report.stderr
+    assert json.loads((tmp_path / "again" / "metrics.json").read_text()) == json.loads(
+        (output / "metrics.json").read_text())
