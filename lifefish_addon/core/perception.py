@@ -10,6 +10,8 @@ from __future__ import annotations
 import numpy as np
 
 NO_TARGET = -1
+CENTRE_PULL = 0.5
+"""Weight of the direction to the tank's middle in the wall-avoidance target."""
 
 
 def wall_avoidance(position_m: np.ndarray, forward: np.ndarray,
@@ -22,7 +24,8 @@ def wall_avoidance(position_m: np.ndarray, forward: np.ndarray,
     and the wall lies in its field of view. The wanted direction is the
     heading with its component into each perceived wall folded back: at the
     edge of perception the fish slides along the wall, at the wall itself it
-    leaves at the mirror angle (an "outside turn", Table 2).
+    leaves at the mirror angle (an "outside turn", Table 2); a pull towards
+    the middle of the tank is added so that corners have a way out.
 
     Returns (seen (N,) bool, wanted direction (N, 3) unit vectors).
     """
@@ -36,7 +39,11 @@ def wall_avoidance(position_m: np.ndarray, forward: np.ndarray,
     seen_axis = (ahead < limit) & (approach > np.maximum(cos_half_fov, 0.0)[:, None])
     urgency = np.clip(1.0 - ahead / limit, 0.0, 1.0)
     fold = np.where(seen_axis, 1.0 + urgency, 0.0)
-    wanted = forward * (1.0 - fold)
+    # In a corner, folding two components can leave almost nothing of the
+    # heading: a pull towards the middle of the tank keeps a way out.
+    to_middle = 0.5 * (tank_minimum_m + tank_maximum_m) - position_m
+    to_middle /= np.maximum(np.linalg.norm(to_middle, axis=1, keepdims=True), 1e-12)
+    wanted = forward * (1.0 - fold) + CENTRE_PULL * to_middle
     norm = np.linalg.norm(wanted, axis=1, keepdims=True)
     wanted = np.where(norm > 1e-9, wanted / np.maximum(norm, 1e-12), -forward)
     return seen_axis.any(axis=1), wanted
