@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
+import math
 import os
 import shutil
 import sys
@@ -29,6 +30,7 @@ from typing import Iterator, Sequence
 
 import numpy as np
 
+from . import report
 from .core import presets
 from .core.analysis import AnalysisError, analyze
 from .core.parameters import ParameterError
@@ -117,10 +119,11 @@ def _publish(staging: Path, target_dir: Path) -> list[Path]:
 
 
 def _positive(kind):
+    """An argparse type: a finite number of ``kind`` greater than 0."""
     def parse(text: str):
         value = kind(text)
-        if not value > 0:
-            raise argparse.ArgumentTypeError(f"must be positive, got {text}")
+        if not (math.isfinite(value) and value > 0):
+            raise argparse.ArgumentTypeError(f"must be a positive number, got {text}")
         return value
     parse.__name__ = kind.__name__
     return parse
@@ -219,7 +222,6 @@ def _load_trajectory_for(source: str) -> Trajectory:
 
 
 def _write_report_into(traj: Trajectory, staging: Path) -> list[Path]:
-    from . import report
     try:
         return report.write_report(traj, staging)
     except report.ReportError as error:
