@@ -356,10 +356,18 @@ def _bake_scene(scene, objects, preset, seed, frames):
         raise CliError(f"bake: {_one_line(error)}") from None
 
 
+def _open_file_path() -> str:
+    """The .blend open in this Blender, for ``bake`` without FILE."""
+    bpy = _import_bpy()
+    if not bpy.data.filepath:
+        raise UsageError("bake: give the .blend to bake (no file is open)")
+    return bpy.data.filepath
+
+
 def _run_bake(args) -> int:
-    blend = _existing_file(args.file, (".blend",), "a .blend file")
     if args.in_place == (args.output is not None):
-        raise UsageError(f"bake: give exactly one of --output OUT.blend and --in-place")
+        raise UsageError("bake: give exactly one of --output OUT.blend and --in-place")
+    blend = _existing_file(args.file or _open_file_path(), (".blend",), "a .blend file")
     target = blend if args.in_place else Path(args.output)
     if not args.in_place:
         if target.suffix.lower() != ".blend":
@@ -457,7 +465,10 @@ def build_parser() -> argparse.ArgumentParser:
     pre_validate.set_defaults(run=_run_presets_validate)
 
     bake = commands.add_parser("bake", help="bake the fish of a .blend (needs Blender)")
-    bake.add_argument("file", help="the .blend to bake (never changed without --in-place)")
+    bake.add_argument("file", nargs="?", metavar="FILE.blend",
+                      help="the .blend to bake, never changed without --in-place (default, "
+                           "inside Blender: the open file, as in `blender -b shot.blend -c "
+                           "lifefish bake --output out.blend`)")
     which = bake.add_mutually_exclusive_group()
     which.add_argument("--collection", metavar="NAME", help="bake the objects of this collection")
     which.add_argument("--objects", metavar="A,B", help="bake these objects (comma separated)")

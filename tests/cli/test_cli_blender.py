@@ -185,6 +185,28 @@ def test_bake_options_objects_frames_and_in_place(scenes, tmp_path):
     assert baked["Cube 0"]["action"] is None
 
 
+def test_bake_without_file_bakes_the_open_file_like_blender_c(scenes, tmp_path):
+    """``blender -b shot.blend -c lifefish bake --output ...`` calls cli.main with
+    the file already open: the same as this, minus the Blender binary."""
+    source = scenes / "plain.blend"
+    before = sha256(source)
+    output = tmp_path / "from_open.blend"
+    result = run_python(f"""
+        import bpy
+        from lifefish_addon import cli
+        bpy.ops.wm.open_mainfile(filepath={str(source)!r})
+        code = cli.main(["bake", "--objects", "Cube 0", "--preset", "P3", "--output",
+                         {str(output)!r}])
+        print("EXIT", code)
+    """, cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert "EXIT 0" in result.stdout, result.stderr
+    assert sha256(source) == before
+    traj = Trajectory.load_npz(tmp_path / "from_open.lifefish.npz")
+    baked = baked_positions(output, ["Cube 0"], [1, FRAME_END])
+    assert_baked_as_trajectory(baked, traj, [1, FRAME_END])
+
+
 BAKE_ERRORS = {
     "unknown collection": (["--collection", "Nope", "--output", "out.blend"], "Nope"),
     "unknown object": (["--objects", "Cube 0,Ghost", "--output", "out.blend"], "Ghost"),
