@@ -427,7 +427,10 @@ def _run_demo(args) -> int:
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog=PROG, description=(
         "LifeFish: life-like fish animation from the two-stage stochastic model "
-        "(Nakadai, Satoi, Hoshino)."))
+        "(Nakadai, Satoi, Hoshino)."), epilog=(
+        "The same commands run as `python -m lifefish_addon COMMAND ...` and, with the "
+        "extension enabled, `blender -b -c lifefish COMMAND ...`. "
+        "`lifefish COMMAND --help` describes each."))
     commands = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
 
     sim = commands.add_parser("simulate", help="simulate fish, write a trajectory .npz (numpy only)")
@@ -475,7 +478,8 @@ def build_parser() -> argparse.ArgumentParser:
     bake.add_argument("--preset", metavar="NAME|PATH", help="preset for every fish baked")
     bake.add_argument("--frames", type=int, nargs=2, metavar=("START", "END"),
                       help="frame range (default: the scene's)")
-    bake.add_argument("--seed", type=_non_negative_int, help="run seed (default: the file's)")
+    bake.add_argument("--seed", type=_non_negative_int,
+                      help="fish i gets the seed SEED + i (default: each fish's own seed)")
     bake.add_argument("--output", metavar="OUT.blend", help="where to save the baked file")
     bake.add_argument("--in-place", action="store_true", help="overwrite the input file")
     bake.set_defaults(run=_run_bake)
