@@ -149,33 +149,43 @@ def _euler_axes(order: str) -> tuple[int, int, int, float]:
     return i, j, k, parity
 
 
-def _euler_pair(element, order: str) -> tuple[np.ndarray, np.ndarray]:
-    """Both Euler solutions (..., 3), as (x, y, z), of the rotation whose
-    matrix entries ``element(row, column)`` gives.
+def _euler_first(element, order: str) -> tuple[np.ndarray, np.ndarray]:
+    """The first Euler solution (..., 3), as (x, y, z), of the rotation whose
+    matrix entries ``element(row, column)`` gives, and where it is at the
+    gimbal pole (...).
 
-    (a, b, c) are the angles about the first, second and third axis applied;
-    the second solution is (a + pi, pi - b, c + pi), wrapped into (-pi, pi].
-    At the gimbal pole (cos b ~ 0) c is 0 and both solutions are the same.
+    With (a, b, c) the angles about the first, second and third axis
+    applied, this solution has b in [-pi/2, pi/2]; at the pole (cos b ~ 0)
+    c is 0.
     """
     i, j, k, s = _euler_axes(order)
     m_ii = element(i, i)
     cos_b = np.hypot(m_ii, element(j, i))
     pole = cos_b <= _GIMBAL_EPSILON
-    a1 = np.arctan2(s * element(k, j), element(k, k))
-    b1 = np.arctan2(-s * element(k, i), cos_b)
-    c1 = np.arctan2(s * element(j, i), m_ii)
-    if np.any(pole):
-        a1[pole] = np.arctan2(-s * element(j, k)[pole], element(j, j)[pole])
-        c1[pole] = 0.0
-    a2 = np.where(pole, a1, np.where(a1 > 0, a1 - np.pi, a1 + np.pi))
-    b2 = np.where(pole, b1, np.where(b1 >= 0, np.pi - b1, -np.pi - b1))
-    c2 = np.where(pole, c1, np.where(c1 > 0, c1 - np.pi, c1 + np.pi))
     first = np.empty(cos_b.shape + (3,))
-    second = np.empty(cos_b.shape + (3,))
-    for axis, one, two in ((i, a1, a2), (j, b1, b2), (k, c1, c2)):
-        first[..., axis] = one
-        second[..., axis] = two
-    return first, second
+    first[..., i] = np.arctan2(s * element(k, j), element(k, k))
+    first[..., j] = np.arctan2(-s * element(k, i), cos_b)
+    first[..., k] = np.arctan2(s * element(j, i), m_ii)
+    if np.any(pole):
+        first[..., i][pole] = np.arctan2(-s * element(j, k)[pole], element(j, j)[pole])
+        first[..., k][pole] = 0.0
+    return first, pole
+
+
+def _euler_second(first: np.ndarray, pole: np.ndarray, order: str) -> np.ndarray:
+    """The other solution (a + pi, pi - b, c + pi), wrapped into (-pi, pi];
+    the same as the first at the pole."""
+    j = _euler_axes(order)[1]
+    second = np.where(first > 0, first - np.pi, first + np.pi)
+    middle = first[..., j]
+    second[..., j] = np.where(middle >= 0, np.pi - middle, -np.pi - middle)
+    return np.where(pole[..., None], first, second)
+
+
+def _euler_pair(element, order: str) -> tuple[np.ndarray, np.ndarray]:
+    """Both Euler solutions (..., 3) (see :func:`_euler_first`)."""
+    first, pole = _euler_first(element, order)
+    return first, _euler_second(first, pole, order)
 
 
 def _matrix_elements(matrix: np.ndarray):
@@ -258,27 +268,38 @@ def continuous_euler(q: np.ndarray, order: str = "XYZ",
     ``reference`` (..., 3), for example the object's current Euler angles,
     sets the branch and the whole turns of the first sample.
     """
-    first, second = _euler_pair(_quaternion_elements(q), order)
-    # The two solutions swap roles under the step from t-1 to t, so whether
-    # to change branch at t does not depend on the branch held at t-1.
-    stay = np.abs(_wrap(first[..., 1:, :] - first[..., :-1, :])).sum(axis=-1)
-    swap = np.abs(_wrap(second[..., 1:, :] - first[..., :-1, :])).sum(axis=-1)
+    first, pole = _euler_first(_quaternion_elements(q), order)
+    steps = _wrap(np.diff(first, axis=-2))
+    stay = np.abs(steps).sum(axis=-1)
+    start_first = first[..., :1, :]
+    start_second = _euler_second(start_first, pole[..., :1], order)
     if reference is None:
-        start = (np.abs(second[..., :1, :]).sum(axis=-1)
-                 < np.abs(first[..., :1, :]).sum(axis=-1))
+        start = np.abs(start_second).sum(axis=-1) < np.abs(start_first).sum(axis=-1)
     else:
         reference = np.asarray(reference, dtype=float)[..., None, :]
-        start = (np.abs(_wrap(second[..., :1, :] - reference)).sum(axis=-1)
-                 < np.abs(_wrap(first[..., :1, :] - reference)).sum(axis=-1))
-    changes = np.concatenate((start, swap < stay), axis=-1)
-    on_second = (np.cumsum(changes, axis=-1) & 1).astype(bool)
-    euler = np.where(on_second[..., None], second, first)
-    # Unwrap: integrate the steps, each shifted by whole turns into [-pi, pi].
-    steps = _wrap(np.diff(euler, axis=-2))
-    start_angle = euler[..., :1, :]
+        start = (np.abs(_wrap(start_second - reference)).sum(axis=-1)
+                 < np.abs(_wrap(start_first - reference)).sum(axis=-1))
+    if stay.max(initial=0.0) < np.pi:
+        # The two solutions are at least 2 pi apart (wrapped L1), so a step
+        # shorter than pi never changes solution: keep the one chosen at the
+        # start. Its steps are the first's with the middle angle reversed.
+        middle = _euler_axes(order)[1]
+        steps[..., middle] *= np.where(start, -1.0, 1.0)
+        begin = np.where(start[..., None], start_second, start_first)
+    else:
+        # Whether to change solution at t does not depend on the one held at
+        # t-1: the two swap roles under the step.
+        second = _euler_second(first, pole, order)
+        swap = np.abs(_wrap(second[..., 1:, :] - first[..., :-1, :])).sum(axis=-1)
+        changes = np.concatenate((start, swap < stay), axis=-1)
+        on_second = (np.cumsum(changes, axis=-1) & 1).astype(bool)
+        euler = np.where(on_second[..., None], second, first)
+        steps = _wrap(np.diff(euler, axis=-2))
+        begin = euler[..., :1, :]
     if reference is not None:
-        start_angle = reference + _wrap(start_angle - reference)
-    return np.concatenate((start_angle, start_angle + np.cumsum(steps, axis=-2)), axis=-2)
+        begin = reference + _wrap(begin - reference)
+    # Integrate the steps (each within half a turn): no jump by a full turn.
+    return np.concatenate((begin, begin + np.cumsum(steps, axis=-2)), axis=-2)
 
 
 def axis_vector(axis: str) -> np.ndarray:

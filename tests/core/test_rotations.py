@@ -129,6 +129,21 @@ def test_continuous_euler_follows_the_reference_turns():
                                atol=1e-12)
 
 
+@pytest.mark.parametrize("order", rot.EULER_ORDERS)
+def test_continuous_euler_can_stay_on_the_second_solution(order):
+    # (pi, pi, pi) is the identity written as the "other" solution; a
+    # reference there keeps the whole run on that solution.
+    angles = np.linspace(0.0, 0.6, 50)
+    q = rot.quaternion_multiply(
+        rot.quaternion_from_axis_angle([0.0, 0.0, 1.0], angles),
+        rot.quaternion_from_axis_angle([1.0, 0.0, 0.0], 0.5 * angles))[None]
+    euler = rot.continuous_euler(q, order, reference=np.array([[np.pi, np.pi, np.pi]]))
+    np.testing.assert_allclose(euler[0, 0], [np.pi, np.pi, np.pi], atol=1e-9)
+    np.testing.assert_allclose(rot.euler_to_matrix(euler, order),
+                               rot.quaternion_to_matrix(q), atol=1e-9)
+    assert np.abs(np.diff(euler[0], axis=0)).max() < 0.05
+
+
 @pytest.mark.parametrize("forward, up", [
     ("-Y", "Z"), ("X", "Z"), ("Y", "Z"), ("-X", "Z"), ("Z", "Y"), ("-Z", "-X")])
 def test_axis_basis_maps_forward_and_up_onto_the_body_frame(forward, up):
