@@ -48,6 +48,9 @@ TRAJECTORY_SUFFIX = ".lifefish.npz"
 DEMO_FPS = 24
 """Frame rate of the demo scene and its preview video."""
 
+NOT_FISH_TYPES = frozenset({'CAMERA', 'LIGHT', 'LIGHT_PROBE', 'SPEAKER'})
+"""``bake --collection``: objects of these types in the collection are not baked."""
+
 FOOD_MARGIN_FRACTION = 0.1
 """``simulate --food``: particles are placed this fraction of the tank's size
 away from every wall."""
@@ -291,9 +294,10 @@ def _selected_objects(bpy, args, blend: Path):
             known = ", ".join(sorted(c.name for c in bpy.data.collections)) or "none"
             raise CliError(f"{blend}: no collection named {args.collection!r} "
                            f"(collections: {known})")
-        objects = list(collection.all_objects)
+        objects = [obj for obj in collection.all_objects if obj.type not in NOT_FISH_TYPES]
         if not objects:
-            raise CliError(f"{blend}: collection {args.collection!r} holds no objects")
+            raise CliError(f"{blend}: collection {args.collection!r} holds no objects "
+                           f"that could be fish")
         return objects
     if args.objects is not None:
         names = [name.strip() for name in args.objects.split(",") if name.strip()]

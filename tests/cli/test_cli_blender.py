@@ -168,6 +168,20 @@ def test_bake_a_file_that_never_saw_lifefish(scenes, tmp_path):
     assert_baked_as_trajectory(baked, traj, frames)
 
 
+def test_bake_a_collection_of_rigged_fish(scenes, tmp_path):
+    """The demo's fish collection holds each fish's armature and its body mesh
+    (and nothing else): one fish each, the body moving with its rig."""
+    output = tmp_path / "school.blend"
+    result = run_cli("bake", scenes / "aquarium.blend", "--collection", "LifeFish Fish",
+                     "--output", output, cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert "Fish 1 Body: moves with its rig" in result.stdout
+    traj = Trajectory.load_npz(tmp_path / "school.lifefish.npz")
+    frames = [1, FRAME_END]
+    baked = baked_positions(output, ["Fish 1", "Fish 2", "Fish 3"], frames)
+    assert_baked_as_trajectory(baked, traj, frames)
+
+
 def test_bake_options_objects_frames_and_in_place(scenes, tmp_path):
     target = tmp_path / "shot.blend"
     target.write_bytes((scenes / "plain.blend").read_bytes())
