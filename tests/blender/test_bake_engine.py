@@ -8,6 +8,7 @@ it writes the keys of a fixed bake, which the cross-version test compares.
 """
 
 import dataclasses
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -498,6 +499,9 @@ def bad_jobs():
         (job_for([spec_for(outside, fin_bone="")]), "fish 'Outside' is outside the tank"),
         (job_for([dataclasses.replace(good, parameters=invalid_parameters())]),
          "fish 'Fish': mass_kg: must be greater than 0"),
+        (job_for([dataclasses.replace(good, parameters=dataclasses.replace(
+            FishParameters(), free_transition=((0.5, 0.5, 0.5, 0.5),) * 4))]),
+         "fish 'Fish': free_transition: row 0 (acceleration) sums to 2, not 1"),
         (job_for([good, spec_for(rig, rig)]), "fish 'Fish' is listed twice"),
         (job_for([spec_for(other, lamp)]), "'Lamp' is not an armature"),
         (job_for([spec_for(child, fin_bone="")]), "its parent 'Mover' is animated"),
@@ -519,9 +523,9 @@ def test_each_bad_input_names_the_problem_and_changes_nothing():
     jobs = bad_jobs()
     before = snapshot()
     for job, message in jobs:
-        with pytest.raises(bake.BakeError, match=message.replace("(", r"\(")):
+        with pytest.raises(bake.BakeError, match=re.escape(message)):
             bake.validate_job(job)
-        with pytest.raises(bake.BakeError, match=message.replace("(", r"\(")):
+        with pytest.raises(bake.BakeError, match=re.escape(message)):
             bake.bake(job)
         assert snapshot() == before, message
 
