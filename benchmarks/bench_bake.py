@@ -37,7 +37,7 @@ if str(REPO_ROOT) not in sys.path:
 
 from lifefish_addon.blender import bake, keyframes  # noqa: E402
 from lifefish_addon.core.parameters import FishParameters  # noqa: E402
-from lifefish_addon.core.simulation import simulate  # noqa: E402
+from lifefish_addon.core.simulation import DEFAULT_TIME_STEP_S, simulate  # noqa: E402
 from lifefish_addon.core.tank import Tank  # noqa: E402
 
 FPS = 24
@@ -189,7 +189,7 @@ def measure_simulation(count: int, frames: int) -> dict:
              initial_position_m=rng.uniform(TANK.minimum_m + 0.2, TANK.maximum_m - 0.2,
                                             size=(count, 3)))
     seconds = time.perf_counter() - begin
-    steps = round((frames - 1) / FPS * 240)
+    steps = round((frames - 1) / FPS / DEFAULT_TIME_STEP_S)
     return {"seconds": seconds, "fish_steps_per_s": count * steps / seconds}
 
 
@@ -305,7 +305,8 @@ def main() -> int:
     counts = (1, 10, 100)
     lengths = tuple(growth_t)
     print(f"simulation alone, N = 1000, T = {frames}: {big['seconds']:.2f} s "
-          f"({big['fish_steps_per_s']:,.0f} fish-steps/s at the 1/240 s step)")
+          f"({big['fish_steps_per_s']:,.0f} fish-steps/s at the "
+          f"1/{1 / DEFAULT_TIME_STEP_S:.0f} s step)")
     print(f"memory, N = 100 bake in a fresh process: peak RSS {memory['rss_peak_mib']:.0f} MiB "
           f"({memory['source']}; peak {memory['rss_before_mib']:.0f} MiB with Blender and "
           f"the scene loaded, before the bake); tracemalloc peak of Python/numpy "
