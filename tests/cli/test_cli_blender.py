@@ -19,6 +19,7 @@ import pytest
 pytest.importorskip("bpy")
 
 from lifefish_addon.core.trajectory import Trajectory  # noqa: E402
+from cli_metrics import assert_same_metrics  # noqa: E402
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 
@@ -264,5 +265,4 @@ def test_demo_writes_blend_video_trajectory_and_report(tmp_path):
     assert [path.name for path in tmp_path.iterdir()] == ["out"]
     report = run_cli("report", output / "demo.blend", "--output", tmp_path / "again", cwd=tmp_path)
     assert report.returncode == 0, report.stderr
-    assert json.loads((tmp_path / "again" / "metrics.json").read_text()) == json.loads(
-        (output / "metrics.json").read_text())
+    assert_same_metrics(tmp_path / "again" / "metrics.json", output / "metrics.json")

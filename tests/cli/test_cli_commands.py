@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from cli_metrics import assert_same_metrics
 from lifefish_addon import cli
 from lifefish_addon.core import presets
 from lifefish_addon.core.trajectory import Trajectory
@@ -189,7 +190,7 @@ def test_report_from_npz_and_from_a_baked_blend(trajectory_file, tmp_path):
     blend.write_bytes(b"BLENDER")
     (tmp_path / "shot.lifefish.npz").write_bytes(trajectory_file.read_bytes())
     assert cli.main(["report", str(blend), "--output", str(tmp_path / "from_blend")]) == 0
-    assert json.loads((tmp_path / "from_blend" / "metrics.json").read_text()) == metrics
+    assert_same_metrics(tmp_path / "from_blend" / "metrics.json", target / "metrics.json")
 
 
 ERROR_CASES = {
