@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import ctypes
 import json
 import math
 import os
@@ -274,6 +275,30 @@ def _addon_registered(bpy) -> Iterator[None]:
         unregister()
 
 
+@contextlib.contextmanager
+def _blender_output_hidden() -> Iterator[None]:
+    """Send what Blender itself prints (a line per rendered frame, driver
+    warnings) to a scratch file instead of the terminal, for the duration."""
+    libc = ctypes.CDLL(None) if os.name == "posix" else None
+    sys.stdout.flush()
+    sys.stderr.flush()
+    saved = [os.dup(1), os.dup(2)]
+    with tempfile.TemporaryFile() as scratch:
+        os.dup2(scratch.fileno(), 1)
+        os.dup2(scratch.fileno(), 2)
+        try:
+            yield
+        finally:
+            sys.stdout.flush()
+            sys.stderr.flush()
+            if libc is not None:
+                libc.fflush(None)  # Blender's own buffered lines go to the scratch file
+            os.dup2(saved[0], 1)
+            os.dup2(saved[1], 2)
+            for descriptor in saved:
+                os.close(descriptor)
+
+
 def _progress_printer(label: str):
     """A ``progress(fraction, message)`` callback printing a line per 10 %."""
     state = {"next": 0.0, "start": time.monotonic()}
@@ -416,10 +441,12 @@ def _run_demo(args) -> int:
         traj = _bake_scene(scene, None, None, None, None).trajectory
         _save_blend_copy(bpy, staging / "demo.blend")
         traj.save_npz(staging / ("demo" + TRAJECTORY_SUFFIX))
-        _say("rendering the preview video (Workbench)")
+        _say(f"rendering the preview video: {scene.frame_end - scene.frame_start + 1} "
+             f"frames, Workbench")
         started = time.monotonic()
-        preview.render_preview(scene, staging / "demo.mp4")
-        _say(f"rendered in {time.monotonic() - started:.1f} s")
+        with _blender_output_hidden():
+            preview.render_preview(scene, staging / "demo.mp4")
+        _say(f"rendered demo.mp4 in {time.monotonic() - started:.1f} s")
         _write_report_into(traj, staging)
         written = _publish(staging, target)
     _say(f"demo: {', '.join(path.name for path in written)} in {target}")
