@@ -101,8 +101,10 @@ def _existing_file(path: str, suffixes: tuple[str, ...], what: str) -> Path:
 def _staging_dir(target_dir: Path) -> Iterator[Path]:
     """A temporary folder beside ``target_dir``; removed afterwards, whatever happens."""
     parent = target_dir.resolve().parent
-    if not parent.is_dir():
-        raise CliError(f"{parent}: no such folder (the parent of --output)")
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise CliError(f"{parent}: cannot create the folder ({error.strerror})") from None
     staging = Path(tempfile.mkdtemp(prefix=f".{target_dir.name}.", suffix=".partial",
                                     dir=parent))
     try:
