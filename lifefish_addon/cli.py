@@ -36,7 +36,7 @@ from .core import presets
 from .core.analysis import AnalysisError, analyze
 from .core.parameters import ParameterError
 from .core.random_streams import fish_seeds
-from .core.simulation import simulate
+from .core.simulation import DEFAULT_TIME_STEP_S, simulate
 from .core.tank import Tank
 from .core.trajectory import Trajectory, TrajectoryFileError
 
@@ -479,8 +479,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="tank size in metres, centred on the origin (default %(default)s)")
     sim.add_argument("--food", type=_non_negative_int, default=0,
                      help="food particles placed at random in the tank (default 0)")
-    sim.add_argument("--time-step", type=_positive(float), default=1.0 / 240.0,
-                     help="internal integration step, s (default 1/240)")
+    sim.add_argument("--time-step", type=_positive(float), default=DEFAULT_TIME_STEP_S,
+                     help=f"internal integration step, s (default 1/{1 / DEFAULT_TIME_STEP_S:g})")
     sim.add_argument("--output", required=True, help="the .npz file to write")
     sim.set_defaults(run=_run_simulate)
 

@@ -17,6 +17,7 @@ import pytest
 from cli_metrics import assert_same_metrics
 from lifefish_addon import cli
 from lifefish_addon.core import presets
+from lifefish_addon.core.simulation import DEFAULT_TIME_STEP_S
 from lifefish_addon.core.trajectory import Trajectory
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
@@ -74,6 +75,7 @@ def test_simulate_uses_the_preset_and_seed(tmp_path, trajectory_file):
     assert not np.allclose(first.position, Trajectory.load_npz(other_seed).position)
     expected_length = presets.load_preset("P3").body_length_m
     np.testing.assert_allclose(first.body_length, expected_length)
+    assert first.time_step_s == DEFAULT_TIME_STEP_S
 
 
 def test_simulate_tank_and_food_options(tmp_path):
