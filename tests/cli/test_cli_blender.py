@@ -266,3 +266,14 @@ def test_demo_writes_blend_video_trajectory_and_report(tmp_path):
     report = run_cli("report", output / "demo.blend", "--output", tmp_path / "again", cwd=tmp_path)
     assert report.returncode == 0, report.stderr
     assert_same_metrics(tmp_path / "again" / "metrics.json", output / "metrics.json")
+
+
+def test_bake_a_broken_blend_is_one_error_line(tmp_path):
+    broken = tmp_path / "broken.blend"
+    broken.write_bytes(b"not a blend file at all")
+    result = run_cli("bake", broken, "--output", tmp_path / "out.blend", cwd=tmp_path)
+    assert result.returncode == 1
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("lifefish: error: ")
+    assert "broken.blend: cannot open" in lines[0]
+    assert [path.name for path in tmp_path.iterdir()] == ["broken.blend"]
