@@ -118,6 +118,7 @@ class Simulation:
         self._keys = random_streams.stream_keys(self._fish_seed)
         self._tank_minimum = tank.minimum_m
         self._tank_maximum = tank.maximum_m
+        self._tank_middle = np.asarray(tank.center_m, float)
         self._perception_steps = max(1, round(PERCEPTION_INTERVAL_S / self._dt))
 
         margin = self._params.wall_margin_m
@@ -412,11 +413,14 @@ class Simulation:
             aside = cos_yaw * target_y - sin_yaw * target_x
             above = cos_pitch * target_z - sin_pitch * horizontal
             yaw_error = np.arctan2(aside, ahead) - self._yaw_rate * p.steering_lead_s
-            # A target (nearly) behind: turn the way the fish already turns,
-            # braking and turning at once, rather than only braking.
+            # A target (nearly) behind: turn towards the middle of the tank,
+            # braking and turning at once, rather than only braking or
+            # sweeping the head through the nearest wall.
             behind = np.abs(yaw_error) > _LARGEST_YAW_ERROR_RAD
             if behind.any():
-                turn_sign = np.where(self._yaw_rate >= 0.0, 1.0, -1.0)
+                to_middle = self._tank_middle - self._position
+                middle_aside = cos_yaw * to_middle[:, 1] - sin_yaw * to_middle[:, 0]
+                turn_sign = np.where(middle_aside >= 0.0, 1.0, -1.0)
                 yaw_error = np.where(behind, turn_sign * _LARGEST_YAW_ERROR_RAD,
                                      yaw_error)
             pitch_error = (np.arctan2(above, np.hypot(ahead, aside))
