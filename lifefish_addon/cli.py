@@ -522,7 +522,8 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--fish", type=_positive(int), default=10, help="number of fish (default 10)")
     demo.add_argument("--seconds", type=_positive(float), default=20.0,
                       help="duration, s (default 20)")
-    demo.add_argument("--preset", metavar="NAME|PATH", help="preset for every fish")
+    demo.add_argument("--preset", metavar="NAME|PATH", default="sapphire_devil",
+                      help="preset for every fish (default sapphire_devil, the paper's fish)")
     demo.add_argument("--seed", type=_non_negative_int, default=0, help="run seed (default 0)")
     demo.set_defaults(run=_run_demo)
 
