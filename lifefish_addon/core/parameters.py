@@ -57,7 +57,8 @@ DEFAULT_TARGET_TRANSITION = (
     (0.60, 0.15, 0.10, 0.15),
     (0.70, 0.10, 0.10, 0.10),
 )
-DEFAULT_INITIAL_DISTRIBUTION = (0.25, 0.25, 0.50, 0.00)
+# A fish starts at rest, so it mostly starts by swimming off.
+DEFAULT_INITIAL_DISTRIBUTION = (0.70, 0.10, 0.20, 0.00)
 
 
 @dataclass(frozen=True)
