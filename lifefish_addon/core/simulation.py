@@ -550,13 +550,17 @@ def _validate_run(fish, seeds, tank, duration_s, fps, time_step_s) -> None:
     if len(seeds) != len(fish):
         raise ParameterError(
             f"seeds: need one per fish ({len(fish)}), got {len(seeds)}")
+    checked = set()     # a school often shares one parameter set: check it once
     for index, parameters in enumerate(fish):
         if not isinstance(parameters, FishParameters):
             raise ParameterError(f"fish {index}: not a FishParameters")
+        if parameters in checked:
+            continue
         try:
             parameters.validate()
         except ParameterError as error:
             raise ParameterError(f"fish {index}: {error}") from None
+        checked.add(parameters)
     tank.validate()
     for name, value in (("duration_s", duration_s), ("fps", fps),
                         ("time_step_s", time_step_s)):
