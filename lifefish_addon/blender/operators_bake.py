@@ -97,6 +97,10 @@ class LIFEFISH_OT_bake(bpy.types.Operator):
             self._end(context)
             self.report({'ERROR'}, str(error))
             return {'CANCELLED'}
+        except BaseException:
+            self._run.cancel()
+            self._end(context)
+            raise
         self._end(context)
         record_bake(context.scene, result)
         self.report({'INFO'}, result.summary())
