@@ -479,6 +479,7 @@ class BakeRun:
             self._channels = dict(zip(batch, _object_channels(
                 self._plans, self._trajectory, batch)))
         location, rotation = self._channels.pop(index)
+        _check_still_there(self._plans[index])
         actions, keys = _write_fish(self._plans[index], self._trajectory, index,
                                     self._frames, location, rotation)
         self._new_actions.append(actions)
@@ -491,10 +492,11 @@ class BakeRun:
         while not self.done:
             self._work_unit()
         for plan in self._plans:
-            if not all(_exists(obj) for obj in (plan.obj, plan.rig) if obj is not None):
+            try:
+                _check_still_there(plan)
+            except BakeError:
                 self.cancel()
-                raise BakeError(f"'{plan.name}' or its armature was deleted during the "
-                                f"bake; nothing was changed")
+                raise
         begin = time.perf_counter()
         for plan, actions in zip(self._plans, self._new_actions):
             _install(plan, actions)
@@ -585,6 +587,13 @@ def _print_progress(fraction: float, message: str) -> None:
 
 
 # --- keys ------------------------------------------------------------------------
+
+def _check_still_there(plan: _FishPlan) -> None:
+    """Raise BakeError if the fish or its armature was deleted during the bake."""
+    if not all(_exists(obj) for obj in (plan.obj, plan.rig) if obj is not None):
+        raise BakeError(f"'{plan.name}' or its armature was deleted during the "
+                        f"bake; nothing was changed")
+
 
 def _write_fish(plan: _FishPlan, trajectory: Trajectory, index: int, frames: np.ndarray,
                 location: np.ndarray, rotation: np.ndarray) -> tuple[list, int]:

@@ -18,6 +18,7 @@ with small documented stand-ins:
 """
 
 import re
+import sys
 from types import SimpleNamespace
 
 import bpy
@@ -309,13 +310,8 @@ def test_invoke_with_a_window_starts_the_modal_bake(aquarium, monkeypatch):
 
 # --- an unexpected error part way ---------------------------------------------------
 
-def test_an_unexpected_error_still_ends_the_modal_bake(aquarium):
-    """A fish deleted by a script while its keys are pending makes the key
-    writing raise ReferenceError (not an input error). The error reaches
-    Blender (which prints it), but first the timer, the progress bar and the
-    status text are ended and the actions written so far are deleted;
-    before the fix the timer kept firing and the new actions were left."""
-    operator, context = started(aquarium)
+def run_until_one_fish_written(operator, context):
+    """TIMER events until the first fish's keys are written; their names."""
     run = operator._run
     for _ in range(1000):
         assert operator.modal(context, event('TIMER')) == {'RUNNING_MODAL'}
@@ -323,16 +319,52 @@ def test_an_unexpected_error_still_ends_the_modal_bake(aquarium):
             break
     written = lifefish_actions()
     assert written == ["Fish 1_LifeFish"]
-    bpy.data.objects.remove(aquarium.lifefish.fish[2].object)
-    with pytest.raises(ReferenceError):
-        for _ in range(10):
-            assert operator.modal(context, event('TIMER')) == {'RUNNING_MODAL'}
+    return written
+
+
+def assert_modal_ended_and_nothing_left(context, aquarium):
     manager = context.window_manager
     assert manager.values("event_timer_remove") == [manager.timer]
     assert [name for name, _ in manager.calls][-1] == "progress_end"
     assert context.workspace.status_texts[-1] is None
-    assert not {"Fish 1_LifeFish", "Fish 2_LifeFish"} & set(lifefish_actions())
-    for item in list(aquarium.lifefish.fish)[:2]:
-        assert item.object.animation_data is None \
-            or item.object.animation_data.action is None
+    assert lifefish_actions() == []
+    for item in aquarium.lifefish.fish:
+        if item.object is not None:
+            assert item.object.animation_data is None \
+                or item.object.animation_data.action is None
     assert aquarium.lifefish.last_bake == ""
+
+
+def test_a_fish_deleted_during_the_bake_cancels_it_cleanly(aquarium):
+    """A script deletes a fish while its keys are pending: the bake stops
+    with one error naming the fish, and nothing it made is left, not even
+    the deleted fish's half-made action."""
+    operator, context = started(aquarium)
+    run_until_one_fish_written(operator, context)
+    bpy.data.objects.remove(aquarium.lifefish.fish[2].object)
+    for _ in range(10):
+        result = operator.modal(context, event('TIMER'))
+        if result != {'RUNNING_MODAL'}:
+            break
+    assert result == {'CANCELLED'}
+    errors = [message for kind, message in operator.reports if 'ERROR' in kind]
+    assert len(errors) == 1 and "deleted during the bake" in errors[0]
+    assert_modal_ended_and_nothing_left(context, aquarium)
+
+
+def test_an_unexpected_error_still_ends_the_modal_bake(aquarium, monkeypatch):
+    """An error that is not an input error (here a failing key writer)
+    reaches Blender, which prints it, but first the timer, the progress bar
+    and the status text are ended and the actions written so far deleted."""
+    operator, context = started(aquarium)
+    run_until_one_fish_written(operator, context)
+    bake_module = sys.modules[type(operator._run).__module__]
+
+    def failing_writer(*_arguments):
+        raise RuntimeError("key writer failed")
+
+    monkeypatch.setattr(bake_module, "_write_fish", failing_writer)
+    with pytest.raises(RuntimeError, match="key writer failed"):
+        for _ in range(10):
+            assert operator.modal(context, event('TIMER')) == {'RUNNING_MODAL'}
+    assert_modal_ended_and_nothing_left(context, aquarium)
