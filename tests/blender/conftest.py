@@ -99,3 +99,16 @@ def scene(installed):
     assert len(bpy.data.objects) == 0
     assert hasattr(current, "lifefish")
     return current
+
+
+AQUARIUM_FRAMES = (1, 48)
+"""Frame range of the ``aquarium`` fixture."""
+
+
+@pytest.fixture
+def aquarium(scene):
+    """The demo aquarium with three fish, frames 1-48 at 24 fps."""
+    scene.render.fps, scene.render.fps_base = 24, 1.0
+    scene.frame_start, scene.frame_end = AQUARIUM_FRAMES
+    assert bpy.ops.lifefish.add_aquarium(fish_count=3, seed=11) == {'FINISHED'}
+    return scene

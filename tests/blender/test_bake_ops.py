@@ -12,20 +12,10 @@ import pytest
 from mathutils import Quaternion, Vector
 
 import extension_install
-from conftest import REPO_ROOT, addon_module
+from conftest import AQUARIUM_FRAMES as FRAMES, REPO_ROOT, addon_module
 
 TOLERANCE = 1e-4
 """World position (m), orientation (unit vectors) and fin angle (rad)."""
-FRAMES = (1, 48)
-
-
-@pytest.fixture
-def aquarium(scene):
-    """The demo aquarium with three fish, frames 1-48 at 24 fps."""
-    scene.render.fps, scene.render.fps_base = 24, 1.0
-    scene.frame_start, scene.frame_end = FRAMES
-    assert bpy.ops.lifefish.add_aquarium(fish_count=3, seed=11) == {'FINISHED'}
-    return scene
 
 
 def expected_trajectory(scene):

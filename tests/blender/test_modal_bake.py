@@ -24,9 +24,8 @@ from types import SimpleNamespace
 import bpy
 import pytest
 
-from conftest import addon_module
+from conftest import AQUARIUM_FRAMES as FRAMES, addon_module
 
-FRAMES = (1, 48)
 OPERATOR = "LIFEFISH_OT_bake"
 
 
@@ -149,15 +148,6 @@ def scene_snapshot(scene):
             "properties": sorted(obj.keys()),
         }
     return snapshot
-
-
-@pytest.fixture
-def aquarium(scene):
-    """The demo aquarium with three fish, frames 1-48 at 24 fps."""
-    scene.render.fps, scene.render.fps_base = 24, 1.0
-    scene.frame_start, scene.frame_end = FRAMES
-    assert bpy.ops.lifefish.add_aquarium(fish_count=3, seed=11) == {'FINISHED'}
-    return scene
 
 
 def status_percent(text):
