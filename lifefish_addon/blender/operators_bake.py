@@ -92,6 +92,7 @@ class LIFEFISH_OT_bake(bpy.types.Operator):
                 self._show_status(context, progress)
                 return {'RUNNING_MODAL'}
             result = self._run.finish()
+            context.window_manager.progress_update(1.0)
         except _INPUT_ERRORS as error:
             self._run.cancel()
             self._end(context)

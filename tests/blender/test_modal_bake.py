@@ -169,8 +169,10 @@ def test_timer_events_bake_to_the_end(aquarium):
     assert results[-1] == {'FINISHED'}
     assert all(result == {'RUNNING_MODAL'} for result in results[:-1])
 
-    # One progress update and one status text per running step, rising.
-    progress = manager.values("progress_update")
+    # One progress update and one status text per running step, rising;
+    # then the bar is filled before it ends.
+    *progress, final = manager.values("progress_update")
+    assert final == 1.0
     assert len(progress) == len(results) - 1 >= 3
     assert all(0.0 < value < 1.0 for value in progress)
     assert progress == sorted(progress) and progress[0] < progress[-1]
