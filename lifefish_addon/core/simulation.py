@@ -209,7 +209,7 @@ class Simulation:
     def result(self) -> Trajectory:
         """The sampled trajectory; runs whatever is left first."""
         self.advance(math.inf)
-        forward, _, _ = _body_axes(self._out_yaw, self._out_pitch)
+        forward = _forward_axis(self._out_yaw, self._out_pitch)
         log = self._decision_log
         return Trajectory(
             time=self._sample_time.copy(),
@@ -306,7 +306,7 @@ class Simulation:
 
     def _perceive(self) -> None:
         p = self._params
-        forward, _, _ = _body_axes(self._yaw, self._pitch)
+        forward = _forward_axis(self._yaw, self._pitch)
         if self._food.shape[0]:
             snout = self._position + forward * (0.5 * p.body_length_m[:, None])
             eater = perception.food_eaten(snout, self._food, self._food_available,
@@ -573,15 +573,11 @@ def _validate_run(fish, seeds, tank, duration_s, fps, time_step_s) -> None:
             f"(1/{fps:g} s)")
 
 
-def _body_axes(yaw_rad: np.ndarray, pitch_rad: np.ndarray
-               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """World forward, left and up unit vectors of an upright fish (roll 0)."""
-    cos_yaw, sin_yaw = np.cos(yaw_rad), np.sin(yaw_rad)
-    cos_pitch, sin_pitch = np.cos(pitch_rad), np.sin(pitch_rad)
-    forward = np.stack([cos_pitch * cos_yaw, cos_pitch * sin_yaw, sin_pitch], axis=-1)
-    left = np.stack([-sin_yaw, cos_yaw, np.zeros_like(yaw_rad)], axis=-1)
-    up = np.stack([-sin_pitch * cos_yaw, -sin_pitch * sin_yaw, cos_pitch], axis=-1)
-    return forward, left, up
+def _forward_axis(yaw_rad: np.ndarray, pitch_rad: np.ndarray) -> np.ndarray:
+    """World forward unit vectors (..., 3) of an upright fish (roll 0)."""
+    cos_pitch = np.cos(pitch_rad)
+    return np.stack([cos_pitch * np.cos(yaw_rad), cos_pitch * np.sin(yaw_rad),
+                     np.sin(pitch_rad)], axis=-1)
 
 
 def _yaw_pitch_quaternion(yaw_rad: np.ndarray, pitch_rad: np.ndarray) -> np.ndarray:
