@@ -1,15 +1,18 @@
 """Simulation speed: fish-steps per second for N = 1, 10, 100, 1000 fish.
 
 Run: python benchmarks/bench_simulation.py [--seconds S]
-Prints one table measured in this run, and the cost of a step at each N
+Prints one table measured in this run: the time of the internal steps, the
+time to assemble the sampled output (quaternions, fish-major arrays), the
+fish-steps per second of the whole run, and the cost of a step at each N
 relative to N = 1 (a flat cost per step means the work is vectorised).
-Not a test: the target (at least 1,000,000 fish-steps/s at N = 1000 on a
-2-core machine) is judged from the printed figures.
+Not a test: the targets (at least 1,000,000 fish-steps/s at N = 1000 on a
+2-core machine, a step cost nearly flat in N) are judged from the figures.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import platform
 import sys
 import time
@@ -23,16 +26,20 @@ from lifefish_addon.core.simulation import DEFAULT_TIME_STEP_S, Simulation  # no
 from lifefish_addon.core.tank import Tank  # noqa: E402
 
 
-def measure(fish_count: int, seconds: float) -> tuple[float, int]:
-    """Best of three runs: (wall seconds, internal steps)."""
-    best = float("inf")
+def measure(fish_count: int, seconds: float) -> tuple[float, float, int]:
+    """Best of three runs: (stepping seconds, output seconds, internal steps)."""
+    best_steps = best_output = float("inf")
     for _ in range(3):
         simulation = Simulation([FishParameters()] * fish_count,
                                 fish_seeds(1, fish_count), Tank(), seconds, 24)
         start = time.perf_counter()
+        simulation.advance(math.inf)
+        stepped = time.perf_counter()
         simulation.result()
-        best = min(best, time.perf_counter() - start)
-    return best, int(round(seconds / DEFAULT_TIME_STEP_S))
+        finished = time.perf_counter()
+        best_steps = min(best_steps, stepped - start)
+        best_output = min(best_output, finished - stepped)
+    return best_steps, best_output, int(round(seconds / DEFAULT_TIME_STEP_S))
 
 
 def main() -> None:
@@ -41,17 +48,19 @@ def main() -> None:
                         help="simulated seconds per run (default 20)")
     arguments = parser.parse_args()
     print(f"# {platform.processor() or platform.machine()}, Python "
-          f"{platform.python_version()}, {arguments.seconds:g} s simulated, "
-          f"best of 3")
-    print(f"{'fish':>6} {'steps':>7} {'seconds':>8} {'fish-steps/s':>14} "
-          f"{'us/step':>8} {'step cost vs N=1':>17}")
+          f"{platform.python_version()}, {arguments.seconds:g} s simulated at "
+          f"24 fps, best of 3")
+    print(f"{'fish':>6} {'steps':>7} {'stepping s':>11} {'output s':>9} "
+          f"{'fish-steps/s':>14} {'us/step':>8} {'step cost vs N=1':>17}")
     base_step = None
     for count in (1, 10, 100, 1000):
-        elapsed, steps = measure(count, arguments.seconds)
-        per_step = elapsed / steps
+        stepping, output, steps = measure(count, arguments.seconds)
+        per_step = stepping / steps
         base_step = base_step or per_step
-        print(f"{count:>6} {steps:>7} {elapsed:>8.3f} {count * steps / elapsed:>14,.0f} "
-              f"{per_step * 1e6:>8.1f} {per_step / base_step:>16.2f}x")
+        throughput = count * steps / (stepping + output)
+        print(f"{count:>6} {steps:>7} {stepping:>11.3f} {output:>9.3f} "
+              f"{throughput:>14,.0f} {per_step * 1e6:>8.1f} "
+              f"{per_step / base_step:>16.2f}x")
 
 
 if __name__ == "__main__":

@@ -44,17 +44,25 @@ def acceleration_from_force(right_n: np.ndarray, up_n: np.ndarray,
     return forward_acceleration, pitch_acceleration, yaw_acceleration
 
 
-def drag_rate(coefficient: np.ndarray, density_kg_m3: np.ndarray,
-              area_m2: np.ndarray, speed_m_s: np.ndarray, mass_kg: np.ndarray,
+def drag_rate_per_speed(coefficient: np.ndarray, density_kg_m3: np.ndarray,
+                        area_m2: np.ndarray, mass_kg: np.ndarray) -> np.ndarray:
+    """C_D rho S / (2 m), in 1/m: the drag rate D of eq. 12 per unit of speed.
+
+    D = C_D rho u^2 S / 2 is a force; dividing by m u gives the fraction of the
+    velocity lost per second, C_D rho S u / (2 m), so that eq. 13 is quadratic
+    drag m dv/dt = -D.
+    """
+    return coefficient * density_kg_m3 * area_m2 / (2.0 * mass_kg)
+
+
+def drag_rate(rate_per_speed: np.ndarray, speed_m_s: np.ndarray,
               rate_at_rest_per_s: np.ndarray) -> np.ndarray:
     """The drag D of eq. 12 as a rate per second for the updates of eqs. 13-14.
 
-    D = C_D rho u^2 S / 2 is a force; dividing by m u gives the fraction of the
-    velocity lost per second, so that eq. 13 is quadratic drag
-    m dv/dt = -D. Near zero speed the constant rate at rest applies.
+    ``rate_per_speed`` is :func:`drag_rate_per_speed`; near zero speed the
+    constant rate at rest applies.
     """
-    quadratic = coefficient * density_kg_m3 * area_m2 * speed_m_s / (2.0 * mass_kg)
-    return np.maximum(quadratic, rate_at_rest_per_s)
+    return np.maximum(rate_per_speed * speed_m_s, rate_at_rest_per_s)
 
 
 def apply_drag(value: np.ndarray, rate_per_s: np.ndarray, time_step_s: float

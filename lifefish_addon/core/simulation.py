@@ -1,12 +1,17 @@
 """The simulation loop: five-layer fish (section 4) in a tank, vectorised over fish.
 
-Each internal step of fixed length ``time_step_s`` runs the layers in order:
-input (perception of walls and food, balance, limits), sensory storage (a
-target held for ``memory_s``), motion generation (free or target-oriented
-swimming; stage 1 selects a module every decision interval, stage 2 draws its
-parameters), the actuator (the module's rigid-body update) and output (pose
-and caudal fin). Output is sampled at ``fps`` by interpolating between steps,
-so the frame rate changes only the sampling, never the motion.
+The fish's nervous system ticks every ``CONTROL_INTERVAL_S``: the input layer
+(perception of walls and food, balance), sensory storage (a target held for
+``memory_s``) and motion generation (free or target-oriented swimming; stage 1
+selects a module when its time is up, stage 2 draws its parameters, and the
+force and torque of the module are set). The actuator applies them at every
+internal step of fixed length ``time_step_s`` (the module's rigid-body update
+with drag and the physical limits), and the output layer gives the pose and
+caudal fin. Output is sampled at ``fps`` by interpolating between steps, so
+the frame rate changes only the sampling, never the motion.
+
+Positions are held component-major, (3, N), inside a step so that every
+array operation runs along the fish.
 """
 
 from __future__ import annotations
@@ -25,8 +30,9 @@ from .trajectory import Trajectory
 
 DEFAULT_TIME_STEP_S = 1.0 / 120.0
 """Internal step: 5 steps a frame at 24 fps, 2 at 60 fps, 4 at 30 fps."""
-PERCEPTION_INTERVAL_S = 0.05
-"""How often the input layer looks at walls and food (20 times a second)."""
+CONTROL_INTERVAL_S = 0.05
+"""Tick of the fish's nervous system, 20 times a second: perception, memory,
+module selection and the commanded force. Module durations are rounded to it."""
 _EPSILON_STEPS = 1e-9
 _LARGEST_YAW_ERROR_RAD = 0.75 * math.pi
 _DRAW_BLOCK = 32
@@ -74,6 +80,13 @@ class _FishArrays:
         self.food_range_m = self.food_perception_body_lengths * length
         self.eat_distance_m = self.eat_distance_body_lengths * length
         self.wall_margin_m = 0.5 * length
+        self.speed_drag_per_speed = dynamics.drag_rate_per_speed(
+            self.drag_coefficient, self.water_density_kg_m3,
+            self.reference_area_m2, self.mass_kg)
+        # Rotational drag acts on the speed of the fin tip, omega r (eq. 14).
+        self.turn_drag_per_turn_rate = self.rotation_radius_m * dynamics.drag_rate_per_speed(
+            self.rotational_drag_coefficient, self.water_density_kg_m3,
+            self.reference_area_m2, self.mass_kg)
         # Drag gains by module (rows: fish; columns: modules of Table 1):
         # translational drag acts in natural slowdown and, magnified by B_v,
         # in slowdown (eq. 15); rotational drag in every module but
@@ -119,17 +132,19 @@ class Simulation:
         self._tank_minimum = tank.minimum_m
         self._tank_maximum = tank.maximum_m
         self._tank_middle = np.asarray(tank.center_m, float)
-        self._perception_steps = max(1, round(PERCEPTION_INTERVAL_S / self._dt))
+        self._control_steps = max(1, round(CONTROL_INTERVAL_S / self._dt))
+        self._control_interval_s = self._control_steps * self._dt
 
         margin = self._params.wall_margin_m
-        self._fish_index = np.arange(count)
-        self._reachable_low = self._tank_minimum + margin[:, None]
-        self._reachable_high = self._tank_maximum - margin[:, None]
+        # The space each fish's centre can take, (3, N).
+        self._reachable_low = np.asarray(self._tank_minimum, float)[:, None] + margin
+        self._reachable_high = np.asarray(self._tank_maximum, float)[:, None] - margin
         if np.any(2.0 * margin >= np.min(tank.size_m)):
             raise ParameterError(
                 "tank: smaller than the fish; every side must be longer than "
                 "one body length")
-        self._position = self._initial_positions(initial_position_m, count)
+        self._position = np.ascontiguousarray(
+            self._initial_positions(initial_position_m, count).T)   # (3, N)
         self._yaw = self._initial_values(
             initial_yaw_rad, count, "initial_yaw_rad",
             lambda: (2.0 * random_streams.uniform(
@@ -154,10 +169,11 @@ class Simulation:
         self._theta_random = np.zeros(count)
         self._phi_random = np.zeros(count)
         self._force_scale = np.ones(count)
+        self._speed_drag_gain = np.zeros(count)
+        self._turn_drag_gain = np.zeros(count)
         self._memory_left = np.zeros(count)
-        self._new_stimulus = np.zeros(count, dtype=bool)
         self._target_kind = np.full(count, _NO_TARGET, dtype=np.int64)
-        self._target_direction = np.zeros((count, 3))
+        self._target_direction = np.zeros((3, count))
         self._target_food = np.full(count, perception.NO_TARGET, dtype=np.int64)
         self._food_available = np.ones(self._food.shape[0], dtype=bool)
         self._food_eaten_time = np.full(self._food.shape[0], np.nan)
@@ -174,17 +190,21 @@ class Simulation:
         last = sample_count - 1
         self._final_step = int(self._sample_step[last]
                                + (self._sample_weight[last] > 0))
-        self._out_position = np.zeros((count, sample_count, 3))
-        self._out_yaw = np.zeros((count, sample_count))
-        self._out_pitch = np.zeros((count, sample_count))
-        self._out_speed = np.zeros((count, sample_count))
-        self._out_fin_phase = np.zeros((count, sample_count))
-        self._out_module = np.zeros((count, sample_count), dtype=np.int64)
-        self._out_mode = np.zeros((count, sample_count), dtype=np.int64)
+        # Output buffers are time-major, (T, ...), so that a sample is one
+        # contiguous write; result() gives them fish-major.
+        self._out_position = np.zeros((sample_count, 3, count))
+        self._out_yaw = np.zeros((sample_count, count))
+        self._out_pitch = np.zeros((sample_count, count))
+        self._out_velocity = np.zeros((sample_count, 3, count))
+        self._out_fin_phase = np.zeros((sample_count, count))
+        self._out_module = np.zeros((sample_count, count), dtype=np.int64)
+        self._out_mode = np.zeros((sample_count, count), dtype=np.int64)
         self._step = 0
         self._next_sample = 0
         self._previous_state: tuple[np.ndarray, ...] | None = None
-        self._decide_and_perceive()
+        self._forward = np.zeros((3, count))
+        self._update_heading()
+        self._think()
         self._emit_samples()
 
     # --- public interface ---------------------------------------------------
@@ -209,18 +229,20 @@ class Simulation:
     def result(self) -> Trajectory:
         """The sampled trajectory; runs whatever is left first."""
         self.advance(math.inf)
-        forward = _forward_axis(self._out_yaw, self._out_pitch)
+        yaw, pitch, fin_phase, module, mode = (
+            np.ascontiguousarray(values.T) for values in (
+                self._out_yaw, self._out_pitch, self._out_fin_phase,
+                self._out_module, self._out_mode))
         log = self._decision_log
         return Trajectory(
             time=self._sample_time.copy(),
-            position=self._out_position,
-            quaternion=_yaw_pitch_quaternion(self._out_yaw, self._out_pitch),
-            velocity=forward * self._out_speed[..., None],
-            fin_phase=self._out_fin_phase,
-            fin_angle=(self._params.fin_max_angle_rad[:, None]
-                       * np.sin(self._out_fin_phase)),              # eq. 18
-            module=self._out_module,
-            swimming_mode=self._out_mode,
+            position=np.ascontiguousarray(self._out_position.transpose(2, 0, 1)),
+            quaternion=_yaw_pitch_quaternion(yaw, pitch),
+            velocity=np.ascontiguousarray(self._out_velocity.transpose(2, 0, 1)),
+            fin_phase=fin_phase,
+            fin_angle=self._params.fin_max_angle_rad[:, None] * np.sin(fin_phase),  # eq. 18
+            module=module,
+            swimming_mode=mode,
             body_length=self._params.body_length_m.copy(),
             fish_seed=self._fish_seed.copy(),
             fps=self._fps, seed=self._seed, time_step_s=self._dt,
@@ -285,30 +307,33 @@ class Simulation:
             self._previous_state = self._state_snapshot()
         self._move()
         self._step += 1
-        self._decide_and_perceive()
+        if self._step % self._control_steps == 0:
+            self._think()
         self._emit_samples()
 
-    def _decide_and_perceive(self) -> None:
-        """Input and sensory-storage layers, then stage 1 and stage 2 draws."""
-        if self._step % self._perception_steps == 0:
-            self._perceive()
-        self._memory_left -= self._dt
+    def _think(self) -> None:
+        """One tick of the nervous system: input, sensory storage, motion generation."""
+        tick = self._control_interval_s
+        new_stimulus = self._perceive()
+        self._memory_left -= tick
         has_target = self._memory_left > 0.0
         self._target_kind[~has_target] = _NO_TARGET
         self._mode = np.where(has_target, TARGET_SWIMMING, FREE_SWIMMING)
         # A new stimulus interrupts the running module (4.3).
-        self._time_to_decision[self._new_stimulus] = 0.0
-        self._new_stimulus[:] = False
-        deciding = np.flatnonzero(self._time_to_decision <= _EPSILON_STEPS * self._dt)
+        self._time_to_decision[new_stimulus] = 0.0
+        # A module ends at the tick nearest to its drawn duration.
+        deciding = np.flatnonzero(self._time_to_decision < 0.5 * tick)
         if deciding.size:
             self._decide(deciding)
-        self._time_to_decision -= self._dt
+        self._time_to_decision -= tick
+        self._command()
 
-    def _perceive(self) -> None:
+    def _perceive(self) -> np.ndarray:
+        """The input layer and sensory storage; returns which fish met a new stimulus."""
         p = self._params
-        forward = _forward_axis(self._yaw, self._pitch)
+        position, forward = self._position, self._forward
         if self._food.shape[0]:
-            snout = self._position + forward * (0.5 * p.body_length_m[:, None])
+            snout = position + forward * (0.5 * p.body_length_m)
             eater = perception.food_eaten(snout, self._food, self._food_available,
                                           p.eat_distance_m)
             eaten = np.flatnonzero(eater >= 0)
@@ -322,26 +347,28 @@ class Simulation:
                 self._target_kind[lost] = _NO_TARGET
         # Walls are seen where the fish's body would touch them.
         wall_seen, wall_direction = perception.wall_avoidance(
-            self._position, forward, self._reachable_low, self._reachable_high,
-            p.wall_range_m, p.cos_half_fov)
+            position, forward, self._reachable_low,
+            self._reachable_high, p.wall_range_m, p.cos_half_fov)
         food_seen = perception.nearest_visible_food(
-            self._position, forward, self._food, self._food_available,
+            position, forward, self._food, self._food_available,
             p.food_range_m, p.cos_half_fov)
         sees_food = (food_seen >= 0) & ~wall_seen
-        self._new_stimulus = (
+        new_stimulus = (
             (wall_seen & (self._target_kind != _WALL_TARGET))
             | (sees_food & ((self._target_kind != _FOOD_TARGET)
                             | (self._target_food != food_seen))))
         # Sensory storage (4.2): walls take priority over food.
         refreshed = wall_seen | sees_food
-        self._memory_left = np.where(refreshed, p.memory_s + self._dt,
+        self._memory_left = np.where(refreshed,
+                                     p.memory_s + self._control_interval_s,
                                      self._memory_left)
         self._target_kind = np.where(
             wall_seen, _WALL_TARGET,
             np.where(sees_food, _FOOD_TARGET, self._target_kind))
-        self._target_direction = np.where(wall_seen[:, None], wall_direction,
+        self._target_direction = np.where(wall_seen, wall_direction,
                                           self._target_direction)
         self._target_food = np.where(sees_food, food_seen, self._target_food)
+        return new_stimulus
 
     def _decide(self, deciding: np.ndarray) -> None:
         """Stage 1 (3.2) picks the next module; stage 2 (3.3) its parameters."""
@@ -367,6 +394,10 @@ class Simulation:
         self._decision_log.append((deciding, self._step, previous, chosen, mode))
         self._module[deciding] = chosen
         self._decision_count[deciding] += 1
+        # Drag gains of the chosen module: natural slowdown (eqs. 12-14),
+        # cruise (rotation only, 3.3.3), voluntary slowdown (eqs. 15-16).
+        self._speed_drag_gain[deciding] = p.speed_drag_gain[deciding, chosen]
+        self._turn_drag_gain[deciding] = p.turn_drag_gain[deciding, chosen]
 
     def _decision_draws(self, deciding: np.ndarray) -> np.ndarray:
         """The (K, 5) uniform draws of each deciding fish's next decision.
@@ -390,24 +421,24 @@ class Simulation:
             offset[stale] = 0
         return self._draw_table[deciding, offset]
 
-    def _move(self) -> None:
-        """The actuator layer: one rigid-body step of every fish's module."""
-        p = self._params
-        dt = self._dt
-        module = self._module
-        cos_yaw, sin_yaw = np.cos(self._yaw), np.sin(self._yaw)
-        cos_pitch, sin_pitch = np.cos(self._pitch), np.sin(self._pitch)
+    def _command(self) -> None:
+        """Motion generation (4.3): the force of eqs. 3-7 and its accelerations.
 
-        # Motion generation: deflection angles of eqs. 3-4, with the posture
-        # control bias (4.3) and, when swimming to a target, the direction of
-        # the target in the body frame.
+        The accelerations of eqs. 8-9 are held until the next tick; the
+        actuator integrates them at every step (eqs. 10-11).
+        """
+        p = self._params
+        cos_yaw, sin_yaw = self._cos_yaw, self._sin_yaw
+        cos_pitch, sin_pitch = self._cos_pitch, self._forward[2]
+        # Deflection angles of eqs. 3-4, with the posture-control bias (4.3)
+        # and, when swimming to a target, the direction of the target in the
+        # body frame.
         theta = dynamics.HALF_PI + self._theta_random + p.posture_gain * (
             self._pitch + p.steering_lead_s * self._pitch_rate)
         phi = dynamics.HALF_PI + self._phi_random
         targeted = self._mode == TARGET_SWIMMING
-        any_target = targeted.any()
-        if any_target:
-            target_x, target_y, target_z = self._current_target_direction().T
+        if targeted.any():
+            target_x, target_y, target_z = self._current_target_direction()
             horizontal = target_x * cos_yaw + target_y * sin_yaw
             ahead = cos_pitch * horizontal + sin_pitch * target_z
             aside = cos_yaw * target_y - sin_yaw * target_x
@@ -418,12 +449,14 @@ class Simulation:
             # sweeping the head through the nearest wall.
             behind = np.abs(yaw_error) > _LARGEST_YAW_ERROR_RAD
             if behind.any():
-                to_middle = self._tank_middle - self._position
-                middle_aside = cos_yaw * to_middle[:, 1] - sin_yaw * to_middle[:, 0]
+                to_middle_x = self._tank_middle[0] - self._position[0]
+                to_middle_y = self._tank_middle[1] - self._position[1]
+                middle_aside = cos_yaw * to_middle_y - sin_yaw * to_middle_x
                 turn_sign = np.where(middle_aside >= 0.0, 1.0, -1.0)
                 yaw_error = np.where(behind, turn_sign * _LARGEST_YAW_ERROR_RAD,
                                      yaw_error)
-            pitch_error = (np.arctan2(above, np.hypot(ahead, aside))
+            level_distance = np.sqrt(ahead * ahead + aside * aside)
+            pitch_error = (np.arctan2(above, level_distance)
                            - self._pitch_rate * p.steering_lead_s)
             theta = np.where(targeted, theta - pitch_error, theta)
             phi = np.where(targeted, phi + yaw_error, phi)
@@ -432,36 +465,36 @@ class Simulation:
             p.force_n * self._force_scale, theta, phi)
         forward_acc, pitch_acc, yaw_acc = dynamics.acceleration_from_force(
             right_n, up_n, forward_n, p.mass_kg, p.rotation_radius_m)
-        accelerating = module == ACCELERATION
+        dt = self._dt
+        accelerating = self._module == ACCELERATION
         # While swimming to a target the fish keeps turning towards it in every
         # module; only the acceleration module adds thrust.
-        turning = (accelerating | targeted) if any_target else accelerating
-        speed = self._speed + np.where(accelerating, forward_acc * dt, 0.0)  # eq. 10
-        turn_step = np.where(turning, dt, 0.0)
-        pitch_rate = self._pitch_rate + pitch_acc * turn_step              # eq. 11
-        yaw_rate = self._yaw_rate + yaw_acc * turn_step                    # eq. 11
+        turn_step = np.where(accelerating | targeted, dt, 0.0)
+        self._speed_gain_per_step = np.where(accelerating, forward_acc * dt, 0.0)
+        self._pitch_rate_gain_per_step = pitch_acc * turn_step
+        self._yaw_rate_gain_per_step = yaw_acc * turn_step
 
-        # Drag: natural slowdown (eqs. 12-14), cruise (rotation only, 3.3.3),
-        # voluntary slowdown (eqs. 15-16); none while accelerating.
+    def _move(self) -> None:
+        """The actuator layer (4.4): one rigid-body step of every fish."""
+        p = self._params
+        dt = self._dt
+        speed = self._speed + self._speed_gain_per_step                    # eq. 10
+        pitch_rate = self._pitch_rate + self._pitch_rate_gain_per_step     # eq. 11
+        yaw_rate = self._yaw_rate + self._yaw_rate_gain_per_step           # eq. 11
+
+        # Drag of the running module, D dt <= 1 (eqs. 13-16).
         translational = dynamics.drag_rate(
-            p.drag_coefficient, p.water_density_kg_m3, p.reference_area_m2,
-            speed, p.mass_kg, p.drag_rate_at_rest_per_s)
-        turn_rate = np.hypot(pitch_rate, yaw_rate)
+            p.speed_drag_per_speed, speed, p.drag_rate_at_rest_per_s)
+        speed = dynamics.apply_drag(speed, translational * self._speed_drag_gain, dt)
+        turn_rate = np.sqrt(pitch_rate * pitch_rate + yaw_rate * yaw_rate)
         rotational = dynamics.drag_rate(
-            p.rotational_drag_coefficient, p.water_density_kg_m3,
-            p.reference_area_m2, turn_rate * p.rotation_radius_m,
-            p.mass_kg, p.drag_rate_at_rest_per_s)
-        fish = self._fish_index
-        speed = dynamics.apply_drag(
-            speed, translational * p.speed_drag_gain[fish, module], dt)
-        turn_keep = 1.0 - np.minimum(
-            rotational * p.turn_drag_gain[fish, module] * dt, 1.0)
-        turn_rate = turn_rate * turn_keep
+            p.turn_drag_per_turn_rate, turn_rate, p.drag_rate_at_rest_per_s)
+        turn_keep = 1.0 - np.minimum(rotational * self._turn_drag_gain * dt, 1.0)
 
         # Physical limits (4.1).
         speed = np.minimum(np.maximum(speed, 0.0), p.max_speed_m_s)
         turn_scale = turn_keep * np.minimum(
-            1.0, p.max_angular_speed_rad_s / np.maximum(turn_rate, 1e-12))
+            1.0, p.max_angular_speed_rad_s / np.maximum(turn_rate * turn_keep, 1e-12))
         pitch_rate = pitch_rate * turn_scale
         self._yaw_rate = yaw_rate * turn_scale
         pitch = self._pitch + pitch_rate * dt
@@ -469,35 +502,42 @@ class Simulation:
         if pitch_limited.any():
             pitch = np.minimum(np.maximum(pitch, -p.max_pitch_rad), p.max_pitch_rad)
             pitch_rate = np.where(pitch_limited, 0.0, pitch_rate)
-        self._pitch = pitch
         self._pitch_rate = pitch_rate
-        self._yaw = self._yaw + self._yaw_rate * dt
 
+        # The step is taken along the heading it started with.
         distance = speed * dt
-        horizontal_distance = distance * cos_pitch
-        position = self._position + np.column_stack(
-            (horizontal_distance * cos_yaw, horizontal_distance * sin_yaw,
-             distance * sin_pitch))
-        outside = np.any((position < self._reachable_low)
-                         | (position > self._reachable_high), axis=1)
-        if outside.any():
+        position = self._position + self._forward * distance
+        beyond = (position < self._reachable_low) | (
+            position > self._reachable_high)
+        if beyond.any():
             # Last resort: the glass stops the motion into it; the fish slides.
             position = np.minimum(np.maximum(position, self._reachable_low),
                                   self._reachable_high)
-            self._constraint_hits += outside
+            self._constraint_hits += beyond.any(axis=0)
         self._position = position
         self._speed = speed
         self._fin_phase = self._fin_phase + p.fin_phase_rate_rad_per_m * distance  # eq. 17
+        self._pitch = pitch
+        self._yaw = self._yaw + self._yaw_rate * dt
+        self._update_heading()
+
+    def _update_heading(self) -> None:
+        """The forward axis (3, N) of the current yaw and pitch, and their cosines."""
+        self._cos_yaw = np.cos(self._yaw)
+        self._sin_yaw = np.sin(self._yaw)
+        self._cos_pitch = np.cos(self._pitch)
+        np.multiply(self._cos_pitch, self._cos_yaw, out=self._forward[0])
+        np.multiply(self._cos_pitch, self._sin_yaw, out=self._forward[1])
+        np.sin(self._pitch, out=self._forward[2])
 
     def _current_target_direction(self) -> np.ndarray:
-        """World unit vector to each fish's remembered target."""
+        """World unit vectors (3, N) to each fish's remembered target."""
         direction = self._target_direction
         to_food = self._target_kind == _FOOD_TARGET
         if to_food.any():
-            offset = self._food[np.maximum(self._target_food, 0)] - self._position
-            norm = np.linalg.norm(offset, axis=1, keepdims=True)
-            direction = np.where(to_food[:, None],
-                                 offset / np.maximum(norm, 1e-12), direction)
+            offset = self._food[np.maximum(self._target_food, 0)].T - self._position
+            norm = np.sqrt(np.einsum("kn,kn->n", offset, offset))
+            direction = np.where(to_food, offset / np.maximum(norm, 1e-12), direction)
         return direction
 
     # --- output -----------------------------------------------------------------
@@ -513,20 +553,22 @@ class Simulation:
             k = self._next_sample
             step, weight = self._sample_step[k], self._sample_weight[k]
             if weight == 0.0 and step == self._step:
-                state = current
+                position, yaw, pitch, speed, fin_phase = current
+                forward = self._forward
             elif weight > 0.0 and step == self._step - 1:
-                state = tuple(before + weight * (after - before) for before, after
-                              in zip(self._previous_state, current))
+                position, yaw, pitch, speed, fin_phase = (
+                    before + weight * (after - before) for before, after
+                    in zip(self._previous_state, current))
+                forward = _forward_axis(yaw, pitch).T
             else:
                 break
-            position, yaw, pitch, speed, fin_phase = state
-            self._out_position[:, k] = position
-            self._out_yaw[:, k] = yaw
-            self._out_pitch[:, k] = pitch
-            self._out_speed[:, k] = speed
-            self._out_fin_phase[:, k] = fin_phase
-            self._out_module[:, k] = self._module
-            self._out_mode[:, k] = self._mode
+            self._out_position[k] = position
+            self._out_yaw[k] = yaw
+            self._out_pitch[k] = pitch
+            np.multiply(forward, speed, out=self._out_velocity[k])
+            self._out_fin_phase[k] = fin_phase
+            self._out_module[k] = self._module
+            self._out_mode[k] = self._mode
             self._next_sample += 1
 
 

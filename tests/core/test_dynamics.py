@@ -64,8 +64,8 @@ def test_accelerations_follow_eqs_8_and_9():
 
 
 def test_drag_rate_is_quadratic_drag_and_constant_at_rest():
-    rate = dynamics.drag_rate(0.1, 1000.0, 0.001, np.array([0.0, 0.2, 0.4]),
-                              0.01, 0.5)
+    per_speed = dynamics.drag_rate_per_speed(0.1, 1000.0, 0.001, 0.01)
+    rate = dynamics.drag_rate(per_speed, np.array([0.0, 0.2, 0.4]), 0.5)
     # At rest the constant applies; above it D = C_D rho S u / 2m, linear in u
     # so that the force D m u is quadratic in u (eq. 12).
     assert rate[0] == pytest.approx(0.5)

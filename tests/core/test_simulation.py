@@ -9,7 +9,7 @@ from lifefish_addon.core.motion_modules import (FREE_SWIMMING, MODULE_COUNT,
                                                 TARGET_SWIMMING)
 from lifefish_addon.core.parameters import FishParameters, ParameterError
 from lifefish_addon.core.random_streams import fish_seeds
-from lifefish_addon.core.simulation import Simulation, simulate
+from lifefish_addon.core.simulation import CONTROL_INTERVAL_S, Simulation, simulate
 from lifefish_addon.core.tank import Tank
 
 TANK = Tank(center_m=(0.0, 0.0, 0.25), size_m=(1.2, 0.6, 0.5))
@@ -88,11 +88,25 @@ def test_decision_interval_is_in_seconds_with_jitter():
         times = trajectory.decision_time[trajectory.decision_fish == index]
         gaps.append(np.diff(times))
     gaps = np.concatenate(gaps)
-    # Stimuli (a wall) can interrupt a module early, never make it longer.
-    assert gaps.max() <= 0.8 * 1.25 + 2 * trajectory.time_step_s
-    uninterrupted = gaps[gaps >= 0.8 * 0.75 - trajectory.time_step_s]
+    # Durations are rounded to the control tick; stimuli (a wall) can
+    # interrupt a module early, never make it longer.
+    half_tick = 0.5 * CONTROL_INTERVAL_S
+    assert gaps.max() <= 0.8 * 1.25 + half_tick + 1e-9
+    uninterrupted = gaps[gaps >= 0.8 * 0.75 - half_tick - 1e-9]
     assert uninterrupted.size > 0.5 * gaps.size
     assert np.mean(uninterrupted) == pytest.approx(0.8, rel=0.08)
+
+
+def test_decisions_fall_on_control_ticks():
+    trajectory = simulate([FishParameters()] * 10, fish_seeds(4, 10), TANK, 20.0, 24)
+    ticks = trajectory.decision_time / CONTROL_INTERVAL_S
+    np.testing.assert_allclose(ticks, np.round(ticks), atol=1e-6)
+    # Module lengths are drawn in 0.5 s * (1 +- 0.4) and rounded to a tick;
+    # walls can end one early, never later.
+    gaps = np.concatenate([np.diff(trajectory.decision_time[trajectory.decision_fish == index])
+                           for index in range(10)])
+    assert gaps.min() >= CONTROL_INTERVAL_S - 1e-9
+    assert gaps.max() <= 0.7 + 0.5 * CONTROL_INTERVAL_S + 1e-9
 
 
 def test_fifty_fish_ten_minutes_stay_in_the_tank():
