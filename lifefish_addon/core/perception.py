@@ -38,8 +38,9 @@ def wall_avoidance(position_m: np.ndarray, forward: np.ndarray,
     ahead = distance / np.maximum(approach, 1e-12)                  # along the heading
     limit = np.maximum(range_m, 1e-12)
     seen_axis = (ahead < limit) & (approach > np.maximum(cos_half_fov, 0.0))
-    urgency = np.clip(1.0 - ahead / limit, 0.0, 1.0)
-    fold = np.where(seen_axis, 1.0 + urgency, 0.0)
+    # Positions never pass the reachable bounds, so ahead >= 0 and the fold
+    # runs from 1 at the edge of perception to 2 at the wall.
+    fold = np.where(seen_axis, 2.0 - ahead / limit, 0.0)
     # In a corner, folding two components can leave almost nothing of the
     # heading: a pull towards the middle of the tank keeps a way out.
     to_middle = 0.5 * (reachable_low_m + reachable_high_m) - position_m

@@ -191,14 +191,16 @@ class Simulation:
         self._final_step = int(self._sample_step[last]
                                + (self._sample_weight[last] > 0))
         # Output buffers are time-major, (T, ...), so that a sample is one
-        # contiguous write; result() gives them fish-major.
-        self._out_position = np.zeros((sample_count, 3, count))
-        self._out_yaw = np.zeros((sample_count, count))
-        self._out_pitch = np.zeros((sample_count, count))
-        self._out_velocity = np.zeros((sample_count, 3, count))
-        self._out_fin_phase = np.zeros((sample_count, count))
-        self._out_module = np.zeros((sample_count, count), dtype=np.int64)
-        self._out_mode = np.zeros((sample_count, count), dtype=np.int64)
+        # contiguous write; result() gives them fish-major. Every sample is
+        # written once, so they start empty (numpy backs large empty arrays
+        # with huge pages, which first writes fault in far fewer times).
+        self._out_position = np.empty((sample_count, 3, count))
+        self._out_yaw = np.empty((sample_count, count))
+        self._out_pitch = np.empty((sample_count, count))
+        self._out_velocity = np.empty((sample_count, 3, count))
+        self._out_fin_phase = np.empty((sample_count, count))
+        self._out_module = np.empty((sample_count, count), dtype=np.int64)
+        self._out_mode = np.empty((sample_count, count), dtype=np.int64)
         self._step = 0
         self._next_sample = 0
         self._previous_state: tuple[np.ndarray, ...] | None = None
@@ -327,6 +329,7 @@ class Simulation:
             self._decide(deciding)
         self._time_to_decision -= tick
         self._command()
+        self._find_fish_near_glass()
 
     def _perceive(self) -> np.ndarray:
         """The input layer and sensory storage; returns which fish met a new stimulus."""
@@ -474,6 +477,19 @@ class Simulation:
         self._pitch_rate_gain_per_step = pitch_acc * turn_step
         self._yaw_rate_gain_per_step = yaw_acc * turn_step
 
+    def _find_fish_near_glass(self) -> None:
+        """The fish that could reach the glass before the next tick.
+
+        At most ``max_speed * tick`` away from a bound of its reachable space:
+        only these need the actuator's last-resort constraint.
+        """
+        reach = self._params.max_speed_m_s * (self._control_interval_s + self._dt) + 1e-9
+        near = ((self._position - self._reachable_low <= reach)
+                | (self._reachable_high - self._position <= reach))
+        self._near_glass = np.flatnonzero(near[0] | near[1] | near[2])
+        self._near_glass_low = self._reachable_low[:, self._near_glass]
+        self._near_glass_high = self._reachable_high[:, self._near_glass]
+
     def _move(self) -> None:
         """The actuator layer (4.4): one rigid-body step of every fish."""
         p = self._params
@@ -493,8 +509,9 @@ class Simulation:
 
         # Physical limits (4.1).
         speed = np.minimum(np.maximum(speed, 0.0), p.max_speed_m_s)
-        turn_scale = turn_keep * np.minimum(
-            1.0, p.max_angular_speed_rad_s / np.maximum(turn_rate * turn_keep, 1e-12))
+        # Scale the turn by the drag kept, and down to the maximum turn rate.
+        turn_scale = np.minimum(turn_keep,
+                                p.max_angular_speed_rad_s / np.maximum(turn_rate, 1e-12))
         pitch_rate = pitch_rate * turn_scale
         self._yaw_rate = yaw_rate * turn_scale
         pitch = self._pitch + pitch_rate * dt
@@ -507,13 +524,16 @@ class Simulation:
         # The step is taken along the heading it started with.
         distance = speed * dt
         position = self._position + self._forward * distance
-        beyond = (position < self._reachable_low) | (
-            position > self._reachable_high)
-        if beyond.any():
+        near = self._near_glass
+        if near.size:
             # Last resort: the glass stops the motion into it; the fish slides.
-            position = np.minimum(np.maximum(position, self._reachable_low),
-                                  self._reachable_high)
-            self._constraint_hits += beyond.any(axis=0)
+            moved = position[:, near]
+            held = np.minimum(np.maximum(moved, self._near_glass_low),
+                              self._near_glass_high)
+            stopped = np.any(held != moved, axis=0)
+            if stopped.any():
+                position[:, near] = held
+                self._constraint_hits[near] += stopped
         self._position = position
         self._speed = speed
         self._fin_phase = self._fin_phase + p.fin_phase_rate_rad_per_m * distance  # eq. 17

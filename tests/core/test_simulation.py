@@ -123,6 +123,26 @@ def test_fifty_fish_ten_minutes_stay_in_the_tank():
     np.testing.assert_allclose(norms, 1.0, atol=1e-12)
 
 
+def test_the_glass_holds_fish_that_never_see_it():
+    # Blind to walls and at full speed, these fish reach the glass again and
+    # again: the last-resort constraint must stop every one of them, every
+    # step, half a body length from the glass.
+    fish = FishParameters().replace(wall_perception_body_lengths=0.0,
+                                    max_speed_body_lengths_per_s=12.0,
+                                    force_n=0.003)
+    count = 30
+    trajectory = simulate([fish] * count, fish_seeds(8, count), TANK, 30.0, 120,
+                          time_step_s=1.0 / 120)
+    margin = 0.5 * fish.body_length_m
+    assert np.all(trajectory.position >= TANK.minimum_m + margin - 1e-12)
+    assert np.all(trajectory.position <= TANK.maximum_m - margin + 1e-12)
+    assert np.all(trajectory.constraint_hits > 0)
+    touching = ((np.abs(trajectory.position - (TANK.minimum_m + margin)) < 1e-12)
+                | (np.abs(trajectory.position - (TANK.maximum_m - margin)) < 1e-12))
+    # Every step the constraint acted leaves the fish on the bound.
+    assert touching.any(axis=2).sum() >= trajectory.constraint_hits.sum()
+
+
 def test_same_seed_same_output():
     arguments = ([FishParameters()] * 5, fish_seeds(42, 5), TANK, 20.0, 24)
     first, second = simulate(*arguments), simulate(*arguments)
