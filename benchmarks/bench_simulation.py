@@ -52,15 +52,18 @@ def main() -> None:
           f"24 fps, best of 3")
     print(f"{'fish':>6} {'steps':>7} {'stepping s':>11} {'output s':>9} "
           f"{'fish-steps/s':>14} {'us/step':>8} {'step cost vs N=1':>17}")
-    base_step = None
-    for count in (1, 10, 100, 1000):
+    counts = (1, 10, 100, 1000)
+    per_step = {}
+    for count in counts:
         stepping, output, steps = measure(count, arguments.seconds)
-        per_step = stepping / steps
-        base_step = base_step or per_step
+        per_step[count] = stepping / steps
         throughput = count * steps / (stepping + output)
         print(f"{count:>6} {steps:>7} {stepping:>11.3f} {output:>9.3f} "
-              f"{throughput:>14,.0f} {per_step * 1e6:>8.1f} "
-              f"{per_step / base_step:>16.2f}x")
+              f"{throughput:>14,.0f} {per_step[count] * 1e6:>8.1f} "
+              f"{per_step[count] / per_step[1]:>16.2f}x")
+    per_fish = (per_step[counts[-1]] - per_step[1]) / (counts[-1] - 1)
+    print(f"a step costs {per_step[1] * 1e6:.1f} us for one fish and "
+          f"{per_fish * 1e9:.0f} ns more for each further fish")
 
 
 if __name__ == "__main__":
