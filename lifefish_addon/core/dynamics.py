@@ -65,7 +65,10 @@ def drag_rate(rate_per_speed: np.ndarray, speed_m_s: np.ndarray,
     return np.maximum(rate_per_speed * speed_m_s, rate_at_rest_per_s)
 
 
-def apply_drag(value: np.ndarray, rate_per_s: np.ndarray, time_step_s: float
-               ) -> np.ndarray:
-    """v(t + dt) = v(t) - v(t) D dt with D dt <= 1 (eqs. 13-14)."""
-    return value * (1.0 - np.minimum(rate_per_s * time_step_s, 1.0))
+def kept_after_drag(rate_per_s: np.ndarray, time_step_s: float) -> np.ndarray:
+    """The fraction 1 - D dt of a velocity that one step of drag keeps (eqs. 13-14).
+
+    v(t + dt) = v(t) - v(t) D dt, with D dt capped at 1 so that drag stops the
+    motion but never reverses it.
+    """
+    return 1.0 - np.minimum(rate_per_s * time_step_s, 1.0)

@@ -47,10 +47,6 @@ _WALL_TARGET = 1
 _FOOD_TARGET = 2
 
 
-class SimulationCancelled(Exception):
-    """Raised when a progress callback asks the simulation to stop."""
-
-
 class _FishArrays:
     """Per-fish parameters stacked into (N,) arrays, plus derived quantities."""
 
@@ -501,11 +497,11 @@ class Simulation:
         # Drag of the running module, D dt <= 1 (eqs. 13-16).
         translational = dynamics.drag_rate(
             p.speed_drag_per_speed, speed, p.drag_rate_at_rest_per_s)
-        speed = dynamics.apply_drag(speed, translational * self._speed_drag_gain, dt)
+        speed = speed * dynamics.kept_after_drag(translational * self._speed_drag_gain, dt)
         turn_rate = np.sqrt(pitch_rate * pitch_rate + yaw_rate * yaw_rate)
         rotational = dynamics.drag_rate(
             p.turn_drag_per_turn_rate, turn_rate, p.drag_rate_at_rest_per_s)
-        turn_keep = 1.0 - np.minimum(rotational * self._turn_drag_gain * dt, 1.0)
+        turn_keep = dynamics.kept_after_drag(rotational * self._turn_drag_gain, dt)
 
         # Physical limits (4.1).
         speed = np.minimum(np.maximum(speed, 0.0), p.max_speed_m_s)

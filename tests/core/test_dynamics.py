@@ -73,9 +73,9 @@ def test_drag_rate_is_quadratic_drag_and_constant_at_rest():
     assert rate[2] == pytest.approx(2 * rate[1])
 
 
-def test_apply_drag_never_reverses_motion():
+def test_drag_never_reverses_motion():
     # D dt <= 1 (eqs. 13-14): a huge rate stops the fish, never reverses it.
-    assert dynamics.apply_drag(np.array([0.3]), np.array([1e6]), 0.01)[0] == 0.0
+    assert 0.3 * dynamics.kept_after_drag(np.array([1e6]), 0.01)[0] == 0.0
 
 
 def test_acceleration_module_integrates_eq_10():
