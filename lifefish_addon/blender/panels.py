@@ -91,13 +91,13 @@ class LIFEFISH_MT_presets_delete(bpy.types.Menu):
 
     def draw(self, _context):
         layout = self.layout
-        user = [info for info in presets.list_presets(jobs.user_preset_dir())
-                if info.source == "user"]
+        user = [name for name, source in presets.preset_names(jobs.user_preset_dir())
+                if source == "user"]
         if not user:
             layout.label(text="No user presets")
-        for info in user:
-            layout.operator("lifefish.preset_delete", text=info.name,
-                            icon='TRASH').name = info.name
+        for name in user:
+            layout.operator("lifefish.preset_delete", text=name,
+                            icon='TRASH').name = name
 
 
 class LIFEFISH_MT_presets(bpy.types.Menu):
@@ -110,11 +110,11 @@ class LIFEFISH_MT_presets(bpy.types.Menu):
         settings = context.scene.lifefish
         layout.props_enum(settings, "preset_target")
         layout.separator()
-        for info in presets.list_presets(jobs.user_preset_dir()):
+        for name, source in presets.preset_names(jobs.user_preset_dir()):
             operator = layout.operator(
-                "lifefish.preset_apply", text=info.name,
-                icon='USER' if info.source == "user" else 'PRESET')
-            operator.name = info.name
+                "lifefish.preset_apply", text=name,
+                icon='USER' if source == "user" else 'PRESET')
+            operator.name = name
             operator.target = settings.preset_target
         layout.separator()
         layout.operator("lifefish.preset_save", icon='ADD')

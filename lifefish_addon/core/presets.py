@@ -113,14 +113,13 @@ def list_presets(user_dir: Path | None = None) -> list[PresetInfo]:
     A user file whose name is not a valid preset name, or that has the name
     of a shipped preset (it could never be loaded by name), is not listed.
     """
-    shipped = [_info(path, "shipped")
-               for path in _preset_files(shipped_presets_dir())]
-    shipped_names = {info.name.casefold() for info in shipped}
-    user = []
-    if user_dir is not None:
-        user = [_info(path, "user") for path in _preset_files(Path(user_dir))
-                if path.stem.casefold() not in shipped_names]
-    return shipped + user
+    return [_info(path, source) for path, source in _reachable_files(user_dir)]
+
+
+def preset_names(user_dir: Path | None = None) -> list[tuple[str, str]]:
+    """(name, source) of the presets of :func:`list_presets`, in its order,
+    without reading the files (for menus that are drawn again and again)."""
+    return [(path.stem, source) for path, source in _reachable_files(user_dir)]
 
 
 def load_preset(name_or_path: str | os.PathLike,
@@ -457,6 +456,34 @@ def _preset_files(directory: Path) -> list[Path]:
     return sorted(files, key=lambda path: (path.stem.casefold(), path.stem))
 
 
+def _reachable_files(user_dir: Path | None) -> list[tuple[Path, str]]:
+    """(file, 'shipped' or 'user') of every preset a name can reach."""
+    shipped = _preset_files(shipped_presets_dir())
+    shipped_names = {path.stem.casefold() for path in shipped}
+    files = [(path, "shipped") for path in shipped]
+    if user_dir is not None:
+        files += [(path, "user") for path in _preset_files(Path(user_dir))
+                  if path.stem.casefold() not in shipped_names]
+    return files
+
+
+def _search_folders(user_dir: Path | None) -> list[Path]:
+    """Where a preset name is looked up: the shipped presets, then the user's."""
+    folders = [shipped_presets_dir()]
+    if user_dir is not None:
+        folders.append(Path(user_dir))
+    return folders
+
+
+def _find_file(name: str, folders: list[Path]) -> Path | None:
+    """The first ``<name>.toml`` among ``folders``, or None."""
+    for folder in folders:
+        candidate = folder / f"{name}{PRESET_SUFFIX}"
+        if candidate.is_file():
+            return candidate
+    return None
+
+
 def _info(path: Path, source: str) -> PresetInfo:
     try:
         document = _read_document(path)
@@ -483,14 +510,10 @@ def _locate(name_or_path: Any, user_dir: Path | None) -> Path:
     if _looks_like_path(name_or_path):
         return Path(name_or_path)
     _check_name(name_or_path)
-    folders = [shipped_presets_dir()]
-    if user_dir is not None:
-        folders.append(Path(user_dir))
-    for folder in folders:
-        candidate = folder / f"{name_or_path}{PRESET_SUFFIX}"
-        if candidate.is_file():
-            return candidate
-    known = ", ".join(info.name for info in list_presets(user_dir))
+    found = _find_file(name_or_path, _search_folders(user_dir))
+    if found is not None:
+        return found
+    known = ", ".join(name for name, _source in preset_names(user_dir))
     raise PresetError(name_or_path, None,
                       f"no shipped or user preset with this name "
                       f"(known: {known or 'none'})")
@@ -521,14 +544,10 @@ def _chain(preset: _PresetFile, user_dir: Path | None) -> list[_PresetFile]:
 
 
 def _locate_parent(child: _PresetFile, user_dir: Path | None) -> Path:
-    folders = [shipped_presets_dir()]
-    if user_dir is not None:
-        folders.append(Path(user_dir))
-    folders.append(child.path.parent)
-    for folder in folders:
-        candidate = folder / f"{child.parent}{PRESET_SUFFIX}"
-        if candidate.is_file():
-            return candidate
+    found = _find_file(child.parent,
+                       _search_folders(user_dir) + [child.path.parent])
+    if found is not None:
+        return found
     raise PresetError(child.path, "parent",
                       f"no preset named {child.parent!r} (looked among the "
                       f"shipped presets, the user presets and beside the "

@@ -12,7 +12,7 @@ from lifefish_addon.core import presets
 from lifefish_addon.core.parameters import (GROUPS, FishParameters,
                                             fields_in_group, parameter_names)
 from lifefish_addon.core.presets import (PresetError, delete_user_preset,
-                                         list_presets, load_preset,
+                                         list_presets, load_preset, preset_names,
                                          resolve_preset_values,
                                          save_user_preset,
                                          shipped_presets_dir,
@@ -100,6 +100,16 @@ def test_list_is_sorted_with_shipped_presets_first(tmp_path):
     assert [info.name for info in user] == ["aaa first", "Zebra-2"]
     assert user[0].description == "mine"
     assert user[0].path == tmp_path / "aaa first.toml"
+
+
+def test_menu_names_are_the_listed_presets_without_reading_them(tmp_path):
+    write(tmp_path / "mine.toml", 'description = "mine"\n')
+    write(tmp_path / "broken.toml", "[body\n")
+    write(tmp_path / "zebrafish.toml", "")
+    assert preset_names(tmp_path) == [(info.name, info.source)
+                                      for info in list_presets(tmp_path)]
+    assert ("broken", "user") in preset_names(tmp_path)
+    assert ("zebrafish", "user") not in preset_names(tmp_path)
 
 
 def test_a_user_file_with_a_shipped_name_is_neither_listed_nor_loaded(tmp_path):
