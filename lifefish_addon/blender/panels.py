@@ -22,6 +22,8 @@ _BEHAVIOUR_FIELDS = ("decision_interval_s", "decision_interval_jitter")
 _SHOWN_ELSEWHERE = frozenset(
     ("body_length_m", "initial_distribution") + _BEHAVIOUR_FIELDS
     + core_parameters.matrix_field_names())
+_OPTIONAL = frozenset(spec.name for spec in core_parameters.parameter_fields()
+                      if spec.metadata["optional"])
 
 
 def row_sum_ok(total):
@@ -32,9 +34,7 @@ def row_sum_ok(total):
 def draw_parameter(layout, group, name):
     """One core parameter of a fish's settings (an optional one with its
     on/off switch)."""
-    spec = next(s for s in core_parameters.parameter_fields()
-                if s.name == name)
-    if spec.metadata["optional"]:
+    if name in _OPTIONAL:
         row = layout.row(align=True)
         row.prop(group, properties.optional_flag_name(name), text="")
         sub = row.row(align=True)
@@ -53,20 +53,19 @@ def draw_matrix(layout, group, name):
     for short in _MODULE_SHORT:
         header.label(text=short)
     header.label(text="Sum")
-    matrix = group.matrix(name)
-    for row_index in range(MODULE_COUNT):
-        total = float(matrix[row_index].sum())
+    rows_ok = []
+    for row_index, values in enumerate(group.matrix(name)):
+        total = float(values.sum())
+        ok = row_sum_ok(total)
+        rows_ok.append(ok)
         row = box.row(align=True)
-        row.alert = not row_sum_ok(total)
+        row.alert = not ok
         row.label(text=_MODULE_SHORT[row_index])
         for column in range(MODULE_COUNT):
             row.prop(group, properties.matrix_row_name(name, row_index),
                      index=column, text="")
-        if row_sum_ok(total):
-            row.label(text=f"{total:.3f}")
-        else:
-            row.label(text=f"{total:.3f}", icon='ERROR')
-    return all(row_sum_ok(float(r.sum())) for r in matrix)
+        row.label(text=f"{total:.3f}", icon='NONE' if ok else 'ERROR')
+    return all(rows_ok)
 
 
 class LIFEFISH_UL_fish(bpy.types.UIList):
@@ -266,7 +265,6 @@ def _group_panels():
                 "__doc__": f"The {group_name} parameters of the active fish",
                 "bl_label": group_name.capitalize(),
                 "bl_parent_id": LIFEFISH_PT_physics.__name__,
-                "parameter_names": tuple(names),
                 "poll": classmethod(_group_poll),
                 "draw": draw,
             }))

@@ -145,9 +145,7 @@ def _to_parameters(self):
     for spec in core_parameters.parameter_fields():
         name = spec.name
         if name in core_parameters.matrix_field_names():
-            values[name] = [[_float32_decimal(x)
-                             for x in getattr(self, matrix_row_name(name, r))]
-                            for r in range(MODULE_COUNT)]
+            values[name] = _matrix(self, name).tolist()
         elif name == "initial_distribution":
             values[name] = _initial_values(self)
         elif (spec.metadata["optional"]
