@@ -442,11 +442,11 @@ class BakeRun:
     @property
     def progress(self) -> float:
         """0 to 1."""
-        simulated = 1.0 if self._simulation is None else self._simulation.progress
         written = len(self._new_actions) / len(self._plans)
         if self._simulation is None:
             return written
-        return SIMULATION_WEIGHT * simulated + (1.0 - SIMULATION_WEIGHT) * written
+        return (SIMULATION_WEIGHT * self._simulation.progress
+                + (1.0 - SIMULATION_WEIGHT) * written)
 
     @property
     def phase(self) -> str:
@@ -605,16 +605,10 @@ def _write_fish(plan: _FishPlan, trajectory: Trajectory, index: int, frames: np.
     obj = plan.obj
     action = keyframes.new_action(obj, plan.name + ACTION_SUFFIX)
     actions = [action]
-    keys = 0
-    for axis in range(3):
-        keys += keyframes.write_fcurve(
-            keyframes.fcurve_for(action, obj, "location", axis, TRANSFORM_GROUP),
-            frames, location[:, axis])
-    path = _rotation_path(obj.rotation_mode)
-    for component in range(rotation.shape[1]):
-        keys += keyframes.write_fcurve(
-            keyframes.fcurve_for(action, obj, path, component, TRANSFORM_GROUP),
-            frames, rotation[:, component])
+    keys = keyframes.write_channels(action, obj, "location", TRANSFORM_GROUP,
+                                    frames, location)
+    keys += keyframes.write_channels(action, obj, _rotation_path(obj.rotation_mode),
+                                     TRANSFORM_GROUP, frames, rotation)
     if plan.fin_bone:
         rig_action = action
         if plan.rig != obj:
@@ -622,11 +616,8 @@ def _write_fish(plan: _FishPlan, trajectory: Trajectory, index: int, frames: np.
             actions.append(rig_action)
         bone = plan.rig.pose.bones[plan.fin_bone]
         fin = _fin_channels(bone.rotation_mode, plan.fin_axis, trajectory.fin_angle[index])
-        bone_path = _fin_path(bone)
-        for component in range(fin.shape[1]):
-            keys += keyframes.write_fcurve(
-                keyframes.fcurve_for(rig_action, plan.rig, bone_path, component, bone.name),
-                frames, fin[:, component])
+        keys += keyframes.write_channels(rig_action, plan.rig, _fin_path(bone),
+                                         bone.name, frames, fin)
     return actions, keys
 
 

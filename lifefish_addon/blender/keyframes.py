@@ -181,6 +181,15 @@ def write_fcurve(fcurve: bpy.types.FCurve, frames: np.ndarray, values: np.ndarra
     return count
 
 
+def write_channels(action: bpy.types.Action, id_data: bpy.types.ID, data_path: str,
+                   group_name: str, frames: np.ndarray, values: np.ndarray) -> int:
+    """Key ``data_path[c]`` of ``id_data`` with column c of ``values`` (T, C)
+    for every c (see :func:`write_fcurve`); returns the number of keys."""
+    return sum(write_fcurve(fcurve_for(action, id_data, data_path, component, group_name),
+                            frames, values[:, component])
+               for component in range(values.shape[1]))
+
+
 def read_fcurve(fcurve: bpy.types.FCurve) -> tuple[np.ndarray, np.ndarray]:
     """The keys of an F-curve as (frames (T,), values (T,)) float32 arrays."""
     count = len(fcurve.keyframe_points)
