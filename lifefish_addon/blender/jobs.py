@@ -5,8 +5,6 @@ Nothing here changes the scene: problems raise :class:`bake.BakeError`
 with one message naming the fish and the problem.
 """
 
-import math
-
 import bpy
 import numpy as np
 from mathutils import Vector
@@ -46,8 +44,7 @@ def tank_from_object(obj):
     corners = np.array([tuple(obj.matrix_world @ Vector(corner))
                         for corner in obj.bound_box])
     low, high = corners.min(axis=0), corners.max(axis=0)
-    return Tank(center_m=tuple(float(v) for v in 0.5 * (low + high)),
-                size_m=tuple(float(v) for v in high - low))
+    return _tank(0.5 * (low + high), high - low)
 
 
 def tank_around(objects, body_length_m):
@@ -57,8 +54,13 @@ def tank_around(objects, body_length_m):
     low, high = points.min(axis=0), points.max(axis=0)
     margin = DEFAULT_TANK_MARGIN_BODY_LENGTHS * body_length_m
     size = np.maximum(high - low + 2.0 * margin, Tank().size_m)
-    return Tank(center_m=tuple(float(v) for v in 0.5 * (low + high)),
-                size_m=tuple(float(v) for v in size))
+    return _tank(0.5 * (low + high), size)
+
+
+def _tank(center_m, size_m):
+    """A Tank from numpy centre and size vectors (metres)."""
+    return Tank(center_m=tuple(float(v) for v in center_m),
+                size_m=tuple(float(v) for v in size_m))
 
 
 def scene_tank(settings):
@@ -192,8 +194,6 @@ def job_from_scene(scene, objects=None, preset=None, seed=None, frames=None):
         tank = scene_tank(settings)
     frame_start, frame_end = frame_range(scene, frames)
     fps = scene.render.fps / scene.render.fps_base
-    if not math.isfinite(fps) or fps <= 0:
-        raise bake.BakeError(f"the scene's frame rate {fps:g} is not positive")
     job = bake.BakeJob(fish=specs, tank=tank,
                        food_positions_m=food_positions(settings),
                        frame_start=frame_start, frame_end=frame_end, fps=fps,
