@@ -358,20 +358,18 @@ def _save_baked(bpy, target: Path, traj: Trajectory) -> None:
     """Save the open file to ``target`` and its trajectory beside it.
 
     Both are written under temporary names in the target's own folder (so
-    relative paths in the file stay valid) and renamed into place at the end.
+    relative paths in the file stay valid) and renamed into place at the end
+    (``save_npz`` stages its own file).
     """
     folder = target.resolve().parent
     folder.mkdir(parents=True, exist_ok=True)
     partial_blend = folder / f".{target.stem}.{os.getpid()}.partial.blend"
-    partial_npz = folder / f".{target.stem}.{os.getpid()}.partial.npz"
     try:
         _save_blend_copy(bpy, partial_blend)
-        traj.save_npz(partial_npz)
-        os.replace(partial_npz, trajectory_path_for(target))
+        traj.save_npz(trajectory_path_for(target))
         os.replace(partial_blend, target)
     finally:
         partial_blend.unlink(missing_ok=True)
-        partial_npz.unlink(missing_ok=True)
 
 
 def _bake_scene(scene, objects, preset, seed, frames):
@@ -425,8 +423,7 @@ def _run_demo(args) -> int:
     target = Path(args.output)
     if target.exists() and not target.is_dir():
         raise CliError(f"{target}: exists and is not a folder")
-    if args.preset is not None:
-        presets.load_preset(args.preset)
+    presets.load_preset(args.preset)      # a bad preset fails before bpy loads
     bpy = _import_bpy()
     from .blender import demo_rig, preview
     # An empty scene; unlike read_factory_settings this keeps the preferences,

@@ -88,13 +88,20 @@ class Trajectory:
         return np.linalg.norm(self.velocity, axis=-1)
 
     def save_npz(self, path: str | os.PathLike) -> None:
-        """Write every field to a compressed npz file."""
+        """Write every field to a compressed npz file.
+
+        The file is written beside ``path`` and renamed into place, so
+        ``path`` is either the old file or the complete new one.
+        """
         arrays = {item.name: np.asarray(getattr(self, item.name))
                   for item in dataclasses.fields(self)}
         target = Path(path)
         temporary = target.with_name(target.name + ".partial.npz")
-        np.savez_compressed(temporary, **arrays)
-        os.replace(temporary, target)
+        try:
+            np.savez_compressed(temporary, **arrays)
+            os.replace(temporary, target)
+        finally:
+            temporary.unlink(missing_ok=True)
 
     @classmethod
     def load_npz(cls, path: str | os.PathLike) -> "Trajectory":

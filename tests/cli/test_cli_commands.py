@@ -63,6 +63,23 @@ def test_simulate_writes_the_documented_arrays(trajectory_file):
         assert np.all(np.isfinite(data["position"]))
 
 
+def test_a_failed_trajectory_write_leaves_the_old_file_and_no_partial(
+        tmp_path, trajectory_file, monkeypatch):
+    target = tmp_path / "kept.npz"
+    target.write_bytes(b"old")
+    traj = Trajectory.load_npz(trajectory_file)
+
+    def fail_midway(path, **_arrays):
+        Path(path).write_bytes(b"half")
+        raise OSError("disk full")
+
+    monkeypatch.setattr(np, "savez_compressed", fail_midway)
+    with pytest.raises(OSError, match="disk full"):
+        traj.save_npz(target)
+    assert target.read_bytes() == b"old"
+    assert sorted(path.name for path in tmp_path.iterdir()) == ["kept.npz"]
+
+
 def test_simulate_uses_the_preset_and_seed(tmp_path, trajectory_file):
     again = tmp_path / "again.npz"
     other_seed = tmp_path / "other.npz"
