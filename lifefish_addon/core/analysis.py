@@ -429,7 +429,7 @@ def _acceleration_summary(traj: Trajectory) -> dict[str, Any]:
     return {
         "skewness": sample_skewness(a) if a.size >= 3 else None,
         "mean": float(a.mean()),
-        "std": float(a.std(ddof=1)) if a.size > 1 else None,
+        "std": float(a.std(ddof=1)),          # analyze() needs 3 samples: a.size >= 2
         "p5": float(p5),
         "p95": float(p95),
         "p5_p95_width": float(p95 - p5),
@@ -445,31 +445,33 @@ def _spectra_summary(traj: Trajectory) -> dict[str, Any]:
     freqs, position_psd = position_spectrum(traj)
     _, speed_psd = speed_spectrum(traj)
     low, high = fit_band(freqs)
-    position_slope = _slope_or_none(freqs, position_psd, low, high)
-    peak_hz, excess = _spectral_peak(freqs, speed_psd, low, high)
+    position_fit = _fit_or_none(freqs, position_psd, low, high)
+    speed_fit = _fit_or_none(freqs, speed_psd, low, high)
+    peak_hz, excess = _spectral_peak(freqs, speed_psd, low, high, speed_fit)
     return {
         "segment_s": float((freqs.size - 1) * 2 / traj.fps),
         "band_hz": [low, high],
-        "position_slope": position_slope,
-        "speed_slope": _slope_or_none(freqs, speed_psd, low, high),
+        "position_slope": None if position_fit is None else position_fit[0],
+        "speed_slope": None if speed_fit is None else speed_fit[0],
         "speed_peak_hz": peak_hz,
         "speed_peak_excess_log10": excess,
     }
 
 
-def _slope_or_none(freqs, psd, low, high) -> float | None:
+def _fit_or_none(freqs, psd, low, high) -> tuple[float, float] | None:
+    """:func:`loglog_fit`, or None when the band has too few points."""
     try:
-        return loglog_slope(freqs, psd, low, high)
+        return loglog_fit(freqs, psd, low, high)
     except AnalysisError:
         return None
 
 
-def _spectral_peak(freqs, psd, low, high) -> tuple[float | None, float | None]:
-    """Frequency and height (decades) of the largest excess over the fit."""
-    try:
-        slope, intercept = loglog_fit(freqs, psd, low, high)
-    except AnalysisError:
+def _spectral_peak(freqs, psd, low, high, fit: tuple[float, float] | None
+                   ) -> tuple[float | None, float | None]:
+    """Frequency and height (decades) of the largest excess over ``fit``."""
+    if fit is None:
         return None, None
+    slope, intercept = fit
     keep = (freqs >= low) & (freqs <= high) & (psd > 0)
     excess = np.log10(psd[keep]) - (slope * np.log10(freqs[keep]) + intercept)
     best = int(np.argmax(excess))

@@ -217,14 +217,18 @@ def matrix_to_euler(matrix: np.ndarray, order: str = "XYZ") -> np.ndarray:
     Of the two solutions the one with the smaller sum of absolute angles is
     returned, as Blender's ``Matrix.to_euler`` does.
     """
-    first, second = _euler_pair(_matrix_elements(np.asarray(matrix, dtype=float)), order)
-    pick_second = (np.sum(np.abs(second), axis=-1) < np.sum(np.abs(first), axis=-1))
-    return np.where(pick_second[..., None], second, first)
+    return _smaller_euler(_matrix_elements(np.asarray(matrix, dtype=float)), order)
 
 
 def quaternion_to_euler(q: np.ndarray, order: str = "XYZ") -> np.ndarray:
     """Euler angles (..., 3) of quaternions (..., 4), as ``Quaternion.to_euler``."""
-    first, second = _euler_pair(_quaternion_elements(q), order)
+    return _smaller_euler(_quaternion_elements(q), order)
+
+
+def _smaller_euler(element, order: str) -> np.ndarray:
+    """Of the two Euler solutions of ``element`` (see :func:`_euler_pair`),
+    the one with the smaller sum of absolute angles."""
+    first, second = _euler_pair(element, order)
     pick_second = (np.sum(np.abs(second), axis=-1) < np.sum(np.abs(first), axis=-1))
     return np.where(pick_second[..., None], second, first)
 
