@@ -77,7 +77,6 @@ class Installed:
         self.module = module
         self.repository_dir = repository_dir
         self.directory = repository_dir / EXTENSION_ID
-        self.package = PACKAGE
 
 
 @pytest.fixture(scope="session")

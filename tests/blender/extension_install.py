@@ -26,6 +26,15 @@ DEMO_FISH = 3
 DEMO_SEED = 9
 
 
+def other_blender_pythons():
+    """The Pythons of the repository's other bpy environments (.venvs/bpy-*),
+    for comparing a bake across Blender versions."""
+    here = Path(sys.prefix).resolve()
+    repo_root = Path(__file__).resolve().parents[2]
+    return [python for python in sorted(repo_root.glob(".venvs/bpy-*/bin/python"))
+            if python.parents[1].resolve() != here]
+
+
 def unpack(zip_path, repository_dir):
     """Unpack the zip as the extension's folder inside the repository."""
     with zipfile.ZipFile(zip_path) as archive:

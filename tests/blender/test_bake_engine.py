@@ -23,6 +23,7 @@ REPO_ROOT = Path(__file__).resolve().parents[2]
 if str(REPO_ROOT) not in sys.path:
     sys.path.insert(0, str(REPO_ROOT))
 
+import extension_install  # noqa: E402
 from lifefish_addon.blender import bake, keyframes  # noqa: E402
 from lifefish_addon.core import rotations  # noqa: E402
 from lifefish_addon.core.parameters import FishParameters  # noqa: E402
@@ -443,14 +444,8 @@ def test_same_job_twice_gives_identical_keys():
         np.testing.assert_array_equal(first[name], second[name])
 
 
-def other_blender_environments():
-    here = Path(sys.prefix).resolve()
-    return [python for python in sorted(REPO_ROOT.glob(".venvs/bpy-*/bin/python"))
-            if python.parents[1].resolve() != here]
-
-
 def test_keys_are_identical_on_every_installed_blender(tmp_path):
-    others = other_blender_environments()
+    others = extension_install.other_blender_pythons()
     if not others:
         pytest.skip("no other bpy environment in .venvs to compare with")
     mine = bake_keys_of_fixed_job()

@@ -3,8 +3,6 @@ core simulation, non-destructiveness, undo, determinism and bad input."""
 
 import math
 import subprocess
-import sys
-from pathlib import Path
 
 import bpy
 import numpy as np
@@ -12,7 +10,7 @@ import pytest
 from mathutils import Quaternion, Vector
 
 import extension_install
-from conftest import AQUARIUM_FRAMES as FRAMES, REPO_ROOT, addon_module
+from conftest import AQUARIUM_FRAMES as FRAMES, addon_module
 
 TOLERANCE = 1e-4
 """World position (m), orientation (unit vectors) and fin angle (rad)."""
@@ -138,17 +136,11 @@ def test_same_seeds_give_the_same_keys_and_other_seeds_do_not(scene):
     assert first != other
 
 
-def other_blender_pythons():
-    here = Path(sys.prefix).resolve()
-    return [python for python in sorted(REPO_ROOT.glob(".venvs/bpy-*/bin/python"))
-            if python.parents[1].resolve() != here]
-
-
 def test_demo_keys_are_identical_on_every_installed_blender(scene, built_zip,
                                                             tmp_path):
     """The same zip installed in each Blender version, the same demo baked
     through the operators: bit-identical keys."""
-    others = other_blender_pythons()
+    others = extension_install.other_blender_pythons()
     if not others:
         pytest.skip("no other bpy environment in .venvs to compare with")
     mine = extension_install.demo_keys()

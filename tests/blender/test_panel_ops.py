@@ -353,4 +353,5 @@ def test_a_user_preset_cannot_shadow_a_shipped_one(scene):
     assert after == before
     with pytest.raises(RuntimeError, match="shipped preset"):
         bpy.ops.lifefish.preset_delete(name="zebrafish")
+    assert (presets.shipped_presets_dir() / "zebrafish.toml").is_file()
     assert presets.load_preset("zebrafish") is not None

@@ -11,6 +11,7 @@ from lifefish_addon.core import analysis
 from lifefish_addon.core.analysis import (AnalysisError, analyze,
                                           loglog_slope, sample_skewness,
                                           welch_psd)
+from lifefish_addon.core.rotations import quaternion_multiply
 from lifefish_addon.core.trajectory import Trajectory
 
 
@@ -36,7 +37,7 @@ def make_trajectory(speed_m_s, yaw_rad, module, *, fps=24.0, body_length_m=0.05,
     q_yaw = np.stack((np.cos(yaw / 2), 0 * yaw, 0 * yaw, np.sin(yaw / 2)), -1)
     q_pitch = np.stack((np.cos(pitch / 2), 0 * pitch, -np.sin(pitch / 2),
                         0 * pitch), -1)
-    quaternion = _quaternion_product(q_yaw, q_pitch)
+    quaternion = quaternion_multiply(q_yaw, q_pitch)
     distance = np.concatenate(
         (np.zeros((fish, 1)),
          np.cumsum(0.5 * (speed[:, 1:] + speed[:, :-1]), axis=1) / fps), axis=1)
@@ -60,15 +61,6 @@ def make_trajectory(speed_m_s, yaw_rad, module, *, fps=24.0, body_length_m=0.05,
         decision_to=target.astype(np.int64),
         decision_mode=mode.astype(np.int64),
         constraint_hits=np.zeros(fish, dtype=np.int64))
-
-
-def _quaternion_product(a, b):
-    aw, ax, ay, az = np.moveaxis(a, -1, 0)
-    bw, bx, by, bz = np.moveaxis(b, -1, 0)
-    return np.stack((aw * bw - ax * bx - ay * by - az * bz,
-                     aw * bx + ax * bw + ay * bz - az * by,
-                     aw * by - ax * bz + ay * bw + az * bx,
-                     aw * bz + ax * by - ay * bx + az * bw), axis=-1)
 
 
 # --- eq. 1 -----------------------------------------------------------------

@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from lifefish_addon.core.motion_modules import (FREE_SWIMMING, MODULE_COUNT,
-                                                TARGET_SWIMMING)
+from lifefish_addon.core import analysis
+from lifefish_addon.core.motion_modules import FREE_SWIMMING, TARGET_SWIMMING
 from lifefish_addon.core.parameters import FishParameters, ParameterError
 from lifefish_addon.core.random_streams import fish_seeds
 from lifefish_addon.core.simulation import CONTROL_INTERVAL_S, Simulation, simulate
@@ -27,11 +27,10 @@ TARGET = ((0.0, 0.0, 1.0, 0.0),
 
 def empirical_matrix(trajectory, mode):
     """Counts and row-normalised transition matrix of one swimming mode."""
-    chosen = ((trajectory.decision_mode == mode) & (trajectory.decision_from >= 0))
-    counts = np.zeros((MODULE_COUNT, MODULE_COUNT))
-    np.add.at(counts, (trajectory.decision_from[chosen],
-                       trajectory.decision_to[chosen]), 1)
-    return counts, counts / counts.sum(axis=1, keepdims=True)
+    counts = analysis.transition_counts(trajectory.decision_from,
+                                        trajectory.decision_to,
+                                        trajectory.decision_mode)[mode]
+    return counts, analysis.transition_matrices(counts)
 
 
 def assert_matches_matrix(counts, empirical, expected):

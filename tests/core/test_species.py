@@ -105,9 +105,7 @@ def test_every_shipped_preset_simulates_inside_the_tank(name):
     params = presets.load_preset(name)
     traj = simulate([params] * 3, [1, 2, 3], TANK, 20.0, FPS)
     assert np.all(np.isfinite(traj.position))
-    low = np.asarray(TANK.center_m) - 0.5 * np.asarray(TANK.size_m)
-    high = np.asarray(TANK.center_m) + 0.5 * np.asarray(TANK.size_m)
-    assert np.all(traj.position >= low) and np.all(traj.position <= high)
+    assert np.all(TANK.contains(traj.position))
     speed = np.linalg.norm(traj.velocity, axis=-1)
     assert speed.max() > 0.0
     assert speed.max() <= params.max_speed_m_s * (1 + 1e-9)
