@@ -47,6 +47,8 @@ BASELINE_FISH = 2
 """Fish timed with keyframe_insert when N is larger (scaled by N / this)."""
 REPEATS = 3
 """LifeFish and floor runs per N; the best is reported."""
+GROWTH_FISH = 10
+"""Fish in the runs that measure growth with T (the full length is the N = 10 row)."""
 
 
 # --- scene -----------------------------------------------------------------------
@@ -114,6 +116,12 @@ def measure_lifefish(count: int, frames: int) -> dict:
     return {"seconds": total, "simulation": result.simulation_seconds,
             "write": result.write_seconds, "keys": result.keys_written,
             "trajectory": result.trajectory}
+
+
+def best_times(runs: list[dict]) -> dict:
+    """The best (smallest) total, simulation and write seconds of runs."""
+    return {name: min(run[name] for run in runs)
+            for name in ("seconds", "simulation", "write")}
 
 
 def measure_floor(count: int, frames: int, trajectory) -> dict:
@@ -257,10 +265,13 @@ def main() -> int:
 
     rows = []
     lifefish = {}
+    growth_t = {}
     for count in (1, 10, 100):
         # Best of REPEATS for the bulk writers: the first run in a process
         # also pays for growing the heap to hold the keys.
         runs = [measure_lifefish(count, frames) for _ in range(REPEATS)]
+        if count == GROWTH_FISH:
+            growth_t[frames] = best_times(runs)
         lifefish[count] = min(runs, key=lambda run: run["seconds"])
         lifefish[count]["write"] = min(run["write"] for run in runs)
         trajectory = lifefish[count].pop("trajectory")
@@ -294,11 +305,10 @@ def main() -> int:
     print("  nla.bake also keys the fin bone's location (13 channels a fish, see its "
           "key count).\n")
 
-    growth_t = {}
-    for length in (frames // 4, frames // 2, frames):
-        runs = [measure_lifefish(10, length) for _ in range(REPEATS)]
-        growth_t[length] = {name: min(run[name] for run in runs)
-                            for name in ("seconds", "simulation", "write")}
+    for length in (frames // 4, frames // 2):
+        growth_t[length] = best_times(
+            [measure_lifefish(GROWTH_FISH, length) for _ in range(REPEATS)])
+    growth_t = dict(sorted(growth_t.items()))
     big = measure_simulation(1000, frames)
     memory = measure_memory(100, frames)
 
@@ -316,7 +326,7 @@ def main() -> int:
           f"{slope(counts, [lifefish[n]['seconds'] for n in counts]):.2f}, simulation "
           f"b = {slope(counts, [lifefish[n]['simulation'] for n in counts]):.2f}, key writing "
           f"b = {slope(counts, [lifefish[n]['write'] for n in counts]):.2f}")
-    print(f"  with T (N = 10, T = {', '.join(map(str, lengths))}; best of {REPEATS}): "
+    print(f"  with T (N = {GROWTH_FISH}, T = {', '.join(map(str, lengths))}; best of {REPEATS}): "
           f"full bake b = "
           f"{slope(lengths, [growth_t[t]['seconds'] for t in lengths]):.2f} "
           f"({', '.join(format(growth_t[t]['seconds'], '.3f') for t in lengths)} s), key writing "
