@@ -11,6 +11,7 @@ from ..core import presets
 from ..core.parameters import ParameterError
 from . import jobs, properties
 
+
 def target_fish(context, target):
     """The fish items a preset operation applies to."""
     settings = context.scene.lifefish
@@ -21,6 +22,16 @@ def target_fish(context, target):
                 if item.object is not None and item.object.select_get()]
     active = settings.active_fish
     return [active] if active is not None else []
+
+
+def user_preset_dir_or_report(operator):
+    """The user preset folder, or None after reporting to ``operator`` why
+    there is none."""
+    user_dir = jobs.user_preset_dir()
+    if user_dir is None:
+        operator.report({'ERROR'}, "User presets need LifeFish installed as "
+                        "an extension")
+    return user_dir
 
 
 class LIFEFISH_OT_preset_apply(bpy.types.Operator):
@@ -71,10 +82,8 @@ class LIFEFISH_OT_preset_save(bpy.types.Operator):
         return context.window_manager.invoke_props_dialog(self)
 
     def execute(self, context):
-        user_dir = jobs.user_preset_dir()
+        user_dir = user_preset_dir_or_report(self)
         if user_dir is None:
-            self.report({'ERROR'}, "User presets need LifeFish installed as "
-                        "an extension")
             return {'CANCELLED'}
         item = context.scene.lifefish.active_fish
         try:
@@ -102,10 +111,8 @@ class LIFEFISH_OT_preset_delete(bpy.types.Operator):
         return context.window_manager.invoke_confirm(self, event)
 
     def execute(self, _context):
-        user_dir = jobs.user_preset_dir()
+        user_dir = user_preset_dir_or_report(self)
         if user_dir is None:
-            self.report({'ERROR'}, "User presets need LifeFish installed as "
-                        "an extension")
             return {'CANCELLED'}
         try:
             path = presets.delete_user_preset(self.name, user_dir)
