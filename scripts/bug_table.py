@@ -77,9 +77,9 @@ BUGS = (
         ("tests/core/test_simulation.py::test_eaten_food_is_gone",)),
     Bug("orientation not interpolated between ticks", SIMULATION,
         "output.yaw_pitch_quaternion(state.yaw,\n"
-        "                                                                        state.pitch)",
+        "                                                                           state.pitch)",
         "output.yaw_pitch_quaternion(motion.attitude[0],\n"
-        "                                                                        motion.attitude[1])",
+        "                                                                           motion.attitude[1])",
         ("tests/core/test_simulation.py::test_frame_rates_between_ticks_sample_position_and_orientation",)),
     Bug("scene.render.fps_base ignored", "lifefish_addon/blender/jobs.py",
         "fps = scene.render.fps / scene.render.fps_base", "fps = scene.render.fps",

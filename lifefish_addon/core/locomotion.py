@@ -100,7 +100,7 @@ def turn_towards(forward: np.ndarray, target: np.ndarray, max_angle_rad: np.ndar
 @dataclass
 class BodyState:
     """The body of N fish at one instant (fields (N,), vectors (3, N)), or at
-    S instants each (fields (N, S), vectors (3, N, S))."""
+    S instants each (fields (S, N), vectors (3, S, N))."""
 
     position: np.ndarray    # (3, ...) m
     forward: np.ndarray     # (3, ...) unit heading vectors
@@ -129,9 +129,9 @@ class Segment:
     """The closed-form motion of N fish over one tick, from its start state.
 
     Fields are (N,) (vectors (3, N), attitude and turn rates (2, N)), or
-    carry a trailing axis of S output samples (the segments of several ticks
-    gathered); :meth:`at` evaluates them at offsets ``t`` (s) into the tick,
-    a scalar or (S,).
+    carry an axis of S output samples before the fish axis ((S, N), (3, S, N):
+    the segments of several ticks gathered); :meth:`at` evaluates them at
+    offsets ``t`` (s) into the tick, a scalar or (S, 1).
     """
 
     position: np.ndarray           # (3, N) m at the tick's start

@@ -74,14 +74,15 @@ def fin_angle(max_angle_rad: np.ndarray, envelope: np.ndarray,
 
 
 def yaw_pitch_quaternion(yaw_rad: np.ndarray, pitch_rad: np.ndarray) -> np.ndarray:
-    """(..., 4) w, x, y, z of a yaw about world Z after a nose-up pitch, roll 0.
+    """(4, ...) w, x, y, z of a yaw about world Z after a nose-up pitch, roll 0,
+    components first.
 
     Yaw is never wrapped, so the quaternions are sign-continuous in time.
     """
     cos_half_yaw, sin_half_yaw = np.cos(0.5 * yaw_rad), np.sin(0.5 * yaw_rad)
     cos_half_pitch = np.cos(0.5 * pitch_rad)
     sin_half_pitch = -np.sin(0.5 * pitch_rad)   # nose-up = negative about +Y
-    return np.stack([cos_half_yaw * cos_half_pitch,
+    return np.array((cos_half_yaw * cos_half_pitch,
                      -sin_half_yaw * sin_half_pitch,
                      cos_half_yaw * sin_half_pitch,
-                     sin_half_yaw * cos_half_pitch], axis=-1)
+                     sin_half_yaw * cos_half_pitch))

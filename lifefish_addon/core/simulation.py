@@ -36,8 +36,8 @@ from .water import Water
 CONTROL_INTERVAL_S = 0.05
 """Tick of the fish's nervous system, 20 times a second: perception, memory,
 module selection and the commanded force. Module durations are rounded to it."""
-_FLUSH_TICKS = 32
-"""Ticks whose output samples are evaluated together."""
+_FLUSH_SAMPLES = 40
+"""Output samples evaluated together (more when one tick holds more)."""
 _SAMPLE_EPSILON_S = 1e-9
 _START_ATTEMPTS = 64
 """Random starts a fish tries before its water counts as too small."""
@@ -205,24 +205,29 @@ class Simulation:
         self._sample_tick = tick.astype(np.int64)
         self._sample_offset = np.maximum(self._sample_time - tick * self._tick_s, 0.0)
         self._final_tick = int(self._sample_tick[-1])
+        self._samples_before_tick = np.searchsorted(
+            self._sample_tick, np.arange(self._final_tick + 2))
+        """Index of the first output sample in each tick 0.. (and one past the end)."""
         self._next_sample = 0
         self._tick = -int(math.ceil(preroll_s / self._tick_s - 1e-9))
         """Ticks from the shot's first frame: negative during the run-up."""
         self._start = (self._body.position.copy(), self._body.attitude.copy(),
                        self._body.forward.copy())
-        self._recorder = _TickRecorder(self._fish, _FLUSH_TICKS)
-        # Output buffers are fish-major, (N, T, ...), as the trajectory gives
-        # them; each flush writes one contiguous run of samples per fish.
-        self._out_position = np.empty((count, sample_count, 3))
-        self._out_quaternion = np.empty((count, sample_count, 4))
-        self._out_velocity = np.empty((count, sample_count, 3))
-        self._out_yaw_rate = np.empty((count, sample_count))
-        self._out_pitch_rate = np.empty((count, sample_count))
-        self._out_fin_phase = np.empty((count, sample_count))
-        self._out_tail_amplitude = np.empty((count, sample_count))
-        self._out_fin_angle = np.empty((count, sample_count))
-        self._out_module = np.empty((count, sample_count), dtype=np.int64)
-        self._out_mode = np.empty((count, sample_count), dtype=np.int64)
+        self._recorder = _SampleRecorder(
+            self._fish, max(_FLUSH_SAMPLES, int(np.max(np.diff(self._samples_before_tick)))))
+        # Output buffers are sample-major, (T, N) and (3 or 4, T, N), so a flush
+        # writes one contiguous block per field; the trajectory gets (N, T)
+        # and (N, T, 3 or 4) views of them. Modules and modes are small ints.
+        self._out_position = np.empty((3, sample_count, count))
+        self._out_quaternion = np.empty((4, sample_count, count))
+        self._out_velocity = np.empty((3, sample_count, count))
+        self._out_yaw_rate = np.empty((sample_count, count))
+        self._out_pitch_rate = np.empty((sample_count, count))
+        self._out_fin_phase = np.empty((sample_count, count))
+        self._out_tail_amplitude = np.empty((sample_count, count))
+        self._out_fin_angle = np.empty((sample_count, count))
+        self._out_module = np.empty((sample_count, count), dtype=np.int8)
+        self._out_mode = np.empty((sample_count, count), dtype=np.int8)
 
     # --- public interface ---------------------------------------------------
     @property
@@ -254,16 +259,16 @@ class Simulation:
         log = self._decision_log
         return Trajectory(
             time=self._sample_time.copy(),
-            position=self._out_position,
-            quaternion=self._out_quaternion,
-            velocity=self._out_velocity,
-            yaw_rate=self._out_yaw_rate,
-            pitch_rate=self._out_pitch_rate,
-            fin_phase=self._out_fin_phase,
-            tail_amplitude=self._out_tail_amplitude,
-            fin_angle=self._out_fin_angle,
-            module=self._out_module,
-            swimming_mode=self._out_mode,
+            position=self._out_position.T,
+            quaternion=self._out_quaternion.T,
+            velocity=self._out_velocity.T,
+            yaw_rate=self._out_yaw_rate.T,
+            pitch_rate=self._out_pitch_rate.T,
+            fin_phase=self._out_fin_phase.T,
+            tail_amplitude=self._out_tail_amplitude.T,
+            fin_angle=self._out_fin_angle.T,
+            module=self._out_module.T,
+            swimming_mode=self._out_mode.T,
             body_length=self._fish.p.body_length_m.copy(),
             fish_seed=self._fish_seed.copy(),
             fps=self._fps, seed=self._seed, control_interval_s=self._tick_s,
@@ -384,7 +389,9 @@ class Simulation:
         self._decide(stimulus | self._touched, wall_view, walls)         # 4.3
         motion, tail = self._actuate(forward)                            # 4.4, 4.5
         if self._tick >= 0:
-            self._recorder.record(self._tick, motion, tail, self._module, self._mode)
+            first, end = self._samples_before_tick[self._tick:self._tick + 2]
+            if end > first:
+                self._recorder.record(end - first, motion, tail, self._module, self._mode)
         self._tick += 1
 
     def _perceive(self, forward: np.ndarray, walls):
@@ -627,32 +634,29 @@ class Simulation:
 
     # --- output -----------------------------------------------------------------
     def _emit_samples(self) -> None:
-        """Evaluate every output sample that falls in the recorded ticks."""
+        """Evaluate the recorded output samples, the next ones in order."""
         recorder = self._recorder
         if not recorder.size:
             return
         start = self._next_sample
-        stop = int(np.searchsorted(self._sample_tick, recorder.last_tick, side="right"))
-        if stop > start:
-            offset = self._sample_offset[start:stop]
-            motion, tail, module, mode = recorder.gather(self._sample_tick[start:stop])
-            state = motion.at(offset)                                      # (N, S)
-            phase, amplitude = tail.at(offset)
-            span = slice(start, stop)
-            position = self._water.clamp(state.position)                  # (3, N, S)
-            self._out_position[:, span] = position.transpose(1, 2, 0)
-            self._out_quaternion[:, span] = output.yaw_pitch_quaternion(state.yaw,
-                                                                        state.pitch)
-            self._out_velocity[:, span] = (state.forward * state.speed).transpose(1, 2, 0)
-            self._out_yaw_rate[:, span] = state.turn_rate[0]
-            self._out_pitch_rate[:, span] = state.turn_rate[1]
-            self._out_fin_phase[:, span] = phase
-            self._out_tail_amplitude[:, span] = amplitude
-            self._out_fin_angle[:, span] = output.fin_angle(
-                self._fish.p.fin_max_angle_rad[:, None], amplitude, phase)
-            self._out_module[:, span] = module
-            self._out_mode[:, span] = mode
-            self._next_sample = stop
+        stop = start + recorder.size
+        offset = self._sample_offset[start:stop, None]
+        motion, tail, module, mode = recorder.segments()
+        state = motion.at(offset)                                          # (S, N)
+        phase, amplitude = tail.at(offset)
+        span = slice(start, stop)
+        self._out_position[:, span] = self._water.clamp(state.position)
+        self._out_quaternion[:, span] = output.yaw_pitch_quaternion(state.yaw, state.pitch)
+        np.multiply(state.forward, state.speed, out=self._out_velocity[:, span])
+        self._out_yaw_rate[span] = state.turn_rate[0]
+        self._out_pitch_rate[span] = state.turn_rate[1]
+        self._out_fin_phase[span] = phase
+        self._out_tail_amplitude[span] = amplitude
+        self._out_fin_angle[span] = output.fin_angle(self._fish.p.fin_max_angle_rad,
+                                                     amplitude, phase)
+        self._out_module[span] = module
+        self._out_mode[span] = mode
+        self._next_sample = stop
         recorder.clear()
 
 
@@ -755,9 +759,10 @@ def _assignment(values, count: int, available: int, name: str) -> np.ndarray:
     return array
 
 
-class _TickRecorder:
-    """The closed-form motion of the ticks since the last flush, one column
-    per tick, so the output samples of many ticks are evaluated at once.
+class _SampleRecorder:
+    """The closed-form motion of the output samples since the last flush: one
+    row per sample, holding the segment of the tick it falls in, so that the
+    samples of many ticks are evaluated at once.
 
     Only what changes from tick to tick is kept; what follows from the fish
     and its module (drag, turn damping, the pitch limit, the tail's time
@@ -768,48 +773,46 @@ class _TickRecorder:
     _TAIL = ("phase", "phase_rate", "amplitude_end", "amplitude_excess")
 
     def __init__(self, fish: _Fish, capacity: int):
+        """``capacity``: rows kept before a flush; at least the most samples
+        one tick holds."""
         count = fish.p.count
         self._fish = fish
         self._capacity = capacity
         leading = {"position": (3,), "forward": (3,), "attitude": (2,),
                    "turn_rate_end": (2,), "turn_rate_excess": (2,)}
-        self._columns = {name: np.empty(leading.get(name, ()) + (count, capacity))
-                         for name in self._MOTION + self._TAIL}
-        self._module = np.empty((count, capacity), dtype=np.int64)
-        self._mode = np.empty((count, capacity), dtype=np.int64)
+        self._rows = {name: np.empty(leading.get(name, ()) + (capacity, count))
+                      for name in self._MOTION + self._TAIL}
+        self._module = np.empty((capacity, count), dtype=np.int64)
+        self._mode = np.empty((capacity, count), dtype=np.int64)
+        self._most_per_tick = 1
         self.size = 0
-        self.first_tick = 0
 
     @property
     def full(self) -> bool:
-        return self.size >= self._capacity
+        """Whether the next tick's samples might not fit."""
+        return self.size + self._most_per_tick > self._capacity
 
-    @property
-    def last_tick(self) -> int:
-        return self.first_tick + self.size - 1
-
-    def record(self, tick: int, motion, tail, module: np.ndarray,
+    def record(self, samples: int, motion, tail, module: np.ndarray,
                mode: np.ndarray) -> None:
-        if not self.size:
-            self.first_tick = tick
-        column = self.size
-        columns = self._columns
+        """The segment of a tick holding the next ``samples`` output samples."""
+        self._most_per_tick = max(self._most_per_tick, samples)
+        rows = slice(self.size, self.size + samples)
         for name in self._MOTION:
-            columns[name][..., column] = getattr(motion, name)
+            self._rows[name][..., rows, :] = getattr(motion, name)[..., None, :]
         for name in self._TAIL:
-            columns[name][:, column] = getattr(tail, name)
-        self._module[:, column] = module
-        self._mode[:, column] = mode
-        self.size += 1
+            self._rows[name][rows] = getattr(tail, name)
+        self._module[rows] = module
+        self._mode[rows] = mode
+        self.size += samples
 
-    def gather(self, ticks: np.ndarray):
-        """The segments, fins, modules and modes of ``ticks`` (S,), as
-        (N, S) columns."""
-        rows = ticks - self.first_tick
-        picked = {name: buffer[..., rows] for name, buffer in self._columns.items()}
-        module = self._module[:, rows]
+    def segments(self):
+        """The recorded samples' segments and fins (S, N), their modules and
+        modes."""
+        rows = slice(0, self.size)
+        picked = {name: buffer[..., rows, :] for name, buffer in self._rows.items()}
+        module = self._module[rows]
         fish = self._fish
-        of_module = (fish.rows[:, None], module)
+        of_module = (fish.rows, module)
         linear = fish.linear_drag_per_s[of_module]
         inverse_drag = fish.inverse_quadratic_drag_m[of_module]
         ratio = picked["speed_ratio"]
@@ -817,14 +820,14 @@ class _TickRecorder:
             lower_root=-0.5 * (linear + picked["speed_rate"]) * inverse_drag,
             log_start=np.log1p(-ratio), inverse_drag=inverse_drag,
             turn_damping=fish.turn_damping[of_module],
-            max_pitch=fish.p.max_pitch_rad[:, None],
+            max_pitch=fish.p.max_pitch_rad,
             **{name: picked[name] for name in self._MOTION})
         excess = picked["amplitude_excess"]
         tail = output.TailSegment(
-            amplitude_rate=np.where(excess < 0.0, 1.0 / fish.p.tail_rise_s[:, None],
-                                    1.0 / fish.p.tail_fall_s[:, None]),
+            amplitude_rate=np.where(excess < 0.0, 1.0 / fish.p.tail_rise_s,
+                                    1.0 / fish.p.tail_fall_s),
             **{name: picked[name] for name in self._TAIL})
-        return motion, tail, module, self._mode[:, rows]
+        return motion, tail, module, self._mode[rows]
 
     def clear(self) -> None:
         self.size = 0

@@ -178,10 +178,10 @@ class BoxWater:
         return self._world(held), along_glass, kept, touched
 
     def clamp(self, position_m: np.ndarray) -> np.ndarray:
-        """Positions (3, N) or (3, N, S) clipped into the reachable box."""
-        extra = (1,) * (position_m.ndim - 2)
-        low = self.low.reshape(self.low.shape + extra)
-        high = self.high.reshape(self.high.shape + extra)
+        """Positions (3, N) or (3, S, N) clipped into the reachable box."""
+        samples = (1,) * (position_m.ndim - 2)
+        low = self.low.reshape((3,) + samples + self.low.shape[1:])
+        high = self.high.reshape((3,) + samples + self.high.shape[1:])
         return self._world(np.minimum(np.maximum(self._local(position_m), low), high))
 
     def contains(self, position_m: np.ndarray) -> np.ndarray:
@@ -233,23 +233,18 @@ class GridWater:
         held = position_m.copy()
         for _ in range(HOLD_ITERATIONS):
             squared = np.maximum(np.sum(gradient * gradient, axis=0), 1e-300)
-            step = np.where(touched, np.maximum(self.margin_like(clearance) - clearance, 0.0)
-                            / squared, 0.0)
+            step = np.where(touched, np.maximum(self.margin - clearance, 0.0) / squared, 0.0)
             held = held + gradient * step
             clearance, gradient = self.grid.sample(held)
-            touched = clearance < self.margin_like(clearance)
+            touched = clearance < self.margin
             if not touched.any():
                 break
         return held
 
-    def margin_like(self, values: np.ndarray) -> np.ndarray:
-        """The margin broadcast against (N,) or (N, S) values."""
-        return self.margin.reshape(self.margin.shape + (1,) * (values.ndim - 1))
-
     def clamp(self, position_m: np.ndarray) -> np.ndarray:
-        """Positions (3, N) or (3, N, S) moved onto the reachable water."""
+        """Positions (3, N) or (3, S, N) moved onto the reachable water."""
         clearance, gradient = self.grid.sample(position_m)
-        touched = clearance < self.margin_like(clearance)
+        touched = clearance < self.margin
         if not touched.any():
             return position_m
         return self._project(position_m, clearance, gradient, touched)

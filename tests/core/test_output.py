@@ -43,7 +43,7 @@ def test_fin_angle_is_eq_18_times_the_envelope():
 
 def test_pose_quaternion_turns_the_body_x_axis_to_the_heading():
     yaw, pitch = np.array([0.7, -2.0]), np.array([0.3, -0.4])
-    q = output.yaw_pitch_quaternion(yaw, pitch)
+    q = np.moveaxis(output.yaw_pitch_quaternion(yaw, pitch), 0, -1)
     forward = rotations.quaternion_to_matrix(q)[..., :, 0]
     expected = np.stack([np.cos(pitch) * np.cos(yaw), np.cos(pitch) * np.sin(yaw),
                          np.sin(pitch)], axis=-1)
