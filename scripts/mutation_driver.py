@@ -15,6 +15,12 @@ How it works:
   tested, each against the tests/core tests that call the mutated function
   (mutmut records which tests call which function), fastest first, stopping
   at the first failure.
+- Each mutant is judged by the fastest of those tests whose clean run times
+  add up to the test budget (``--budget``, :data:`TEST_BUDGET_S`; 0 for
+  every test). Without it a surviving mutant of the simulation runs some 160
+  tests, 420 s of them, and the run takes hours; with it a survivor costs a
+  few seconds. A mutant the budget lets survive may still fail a slower
+  test: the score is of the tests a mutant meets within the budget.
 - What a rerun tests again: mutants of functions whose source changed (mutmut
   resets them), mutants never tested, and, when the tests (or presets)
   changed since the module was last tested, the mutants that were not killed.
@@ -58,6 +64,10 @@ DEFAULT_MODULES = ("simulation", "perception", "decision", "locomotion", "memory
 """The model modules, tested when no module is named. Paths relative to
 lifefish_addon/core, without .py; edit this list when the model's modules
 change."""
+
+TEST_BUDGET_S = 3.0
+"""Seconds of clean test time each mutant is judged by (the fastest tests
+that call its function, at least one); see --budget."""
 
 TIMEOUT_MULTIPLIER = 5.0
 """A mutant whose tests take longer than this many times their clean run
@@ -209,11 +219,49 @@ def mutants_to_test(module: str, retest_not_killed: bool, fresh: bool) -> list[s
                   or (retest_not_killed and status_of(code) not in (KILLED, TIMEOUT)))
 
 
-def run_mutmut(names: list[str], jobs: int, log_path: Path) -> int:
-    """``mutmut run`` on exactly these mutants; its output goes to the log,
-    a progress line to stdout every minute."""
-    command = [str(Path(sys.executable).with_name("mutmut")), "run", "--max-children",
-               str(jobs), *names]
+def tests_within_budget(tests, duration_by_test: dict[str, float],
+                        budget_s: float) -> set[str]:
+    """The fastest of ``tests`` whose durations add up to at most ``budget_s``
+    (at least the fastest one); all of them when the budget is 0."""
+    ordered = sorted(tests, key=lambda test: (duration_by_test.get(test, 0.0), test))
+    if budget_s <= 0 or not ordered:
+        return set(ordered)
+    chosen, total = [], 0.0
+    for test in ordered:
+        total += duration_by_test.get(test, 0.0)
+        if chosen and total > budget_s:
+            break
+        chosen.append(test)
+    return set(chosen)
+
+
+def mutmut_run_with_budget(budget_s: float, arguments: list[str]) -> int:
+    """``mutmut run ARGUMENTS`` in this process, each function's tests cut to
+    the budget once mutmut has its test-to-function map (the map it saves
+    stays whole)."""
+    import mutmut.__main__ as mutmut_main  # noqa: PLC0415  (needs cwd = WORK_DIR)
+    collect = mutmut_main.collect_or_load_stats
+
+    def collect_then_cut(*args, **kwargs):
+        collect(*args, **kwargs)
+        state = mutmut_main.state()
+        for name, tests in state.tests_by_mangled_function_name.items():
+            state.tests_by_mangled_function_name[name] = tests_within_budget(
+                tests, state.duration_by_test, budget_s)
+
+    mutmut_main.collect_or_load_stats = collect_then_cut
+    try:
+        mutmut_main.cli(["run", *arguments], standalone_mode=False)
+    except SystemExit as exit_:
+        return int(exit_.code or 0)
+    return 0
+
+
+def run_mutmut(names: list[str], jobs: int, budget_s: float, log_path: Path) -> int:
+    """``mutmut run`` on exactly these mutants within the test budget; its
+    output goes to the log, a progress line to stdout every minute."""
+    command = [sys.executable, str(Path(__file__).resolve()), "_mutmut_run", str(budget_s),
+               "--max-children", str(jobs), *names]
     started = last_print = time.monotonic()
     latest = ""
     with open(log_path, "w", encoding="utf-8") as log:
@@ -321,6 +369,10 @@ def parse_arguments(argv: list[str]) -> argparse.Namespace:
                              f"modules {' '.join(DEFAULT_MODULES)})")
     parser.add_argument("-j", "--jobs", type=int, default=os.cpu_count() or 2,
                         help="mutants tested at once (default: the number of cores)")
+    parser.add_argument("--budget", type=float, default=TEST_BUDGET_S, metavar="S",
+                        help="seconds of (clean) test time each mutant is judged by: "
+                             "the fastest tests that call its function (default "
+                             f"{TEST_BUDGET_S:g}; 0: every test, hours for the model)")
     parser.add_argument("--fresh", action="store_true",
                         help="retest every mutant of the modules, killed ones included")
     parser.add_argument("--survivors", action="store_true",
@@ -347,6 +399,8 @@ def selected_modules(requested: list[str]) -> list[str]:
 
 
 def main(argv: list[str]) -> int:
+    if argv[:1] == ["_mutmut_run"]:         # run_mutmut's child, in WORK_DIR
+        return mutmut_run_with_budget(float(argv[1]), argv[2:])
     if argv[:1] == ["show"]:
         if len(argv) != 2:
             sys.exit("usage: scripts/mutation show MUTANT")
@@ -355,6 +409,8 @@ def main(argv: list[str]) -> int:
     args = parse_arguments(argv)
     if args.jobs < 1:
         sys.exit("mutation: error: --jobs must be at least 1")
+    if args.budget < 0:
+        sys.exit("mutation: error: --budget must be 0 (every test) or more seconds")
     modules = selected_modules(args.modules)
     equivalents = read_equivalents()
     started = time.monotonic()
@@ -364,6 +420,8 @@ def main(argv: list[str]) -> int:
         os.chdir(WORK_DIR)
         state = load_state()
         inputs = inputs_fingerprint()
+        # A mutant that survived one budget may die with a larger one.
+        tested_with = f"{inputs} budget {args.budget:g}"
         hashes_before = all_function_hashes()
         generate_mutants(args.jobs)
         if all_function_hashes() != hashes_before or state["stats_inputs"] != inputs:
@@ -372,18 +430,19 @@ def main(argv: list[str]) -> int:
             (MUTANTS_DIR / "mutmut-stats.json").unlink(missing_ok=True)
         names = []
         for module in modules:
-            retest = state["modules"].get(module) != inputs
+            retest = state["modules"].get(module) != tested_with
             names += mutants_to_test(module, retest, args.fresh)
         print(f"mutation: {len(names)} mutants to test in {', '.join(modules)} "
               f"({args.jobs} at once; log: {(WORK_DIR / 'run.log').relative_to(REPO_ROOT)})",
               flush=True)
-        status = run_mutmut(names, args.jobs, WORK_DIR / "run.log") if names else 0
+        status = (run_mutmut(names, args.jobs, args.budget, WORK_DIR / "run.log")
+                  if names else 0)
         if status != 0:
             print(f"mutation: error: mutmut exited with {status}; see .mutation/run.log")
             return status
         state["stats_inputs"] = inputs
         for module in modules:
-            state["modules"][module] = inputs
+            state["modules"][module] = tested_with
         save_state(state)
         unchecked = sum(1 for module in modules
                         for code in read_meta(module)["exit_code_by_key"].values()
