@@ -15,6 +15,11 @@ How it works:
   tested, each against the tests/core tests that call the mutated function
   (mutmut records which tests call which function), fastest first, stopping
   at the first failure.
+- The tests marked ``slow`` (whole-system statistical runs of several
+  seconds each: species tables, schools) are left out (tests/conftest.py,
+  LIFEFISH_SKIP_SLOW): they would fall outside any mutant's budget, and
+  leaving them out makes mutmut's map of which tests call which function
+  (a run of the whole core suite) take minutes less.
 - Each mutant is judged by the fastest of those tests whose clean run times
   add up to the test budget (``--budget``, :data:`TEST_BUDGET_S`; 0 for
   every test). Without it a surviving mutant of the simulation runs some 160
@@ -268,7 +273,8 @@ def run_mutmut(names: list[str], jobs: int, budget_s: float, log_path: Path) -> 
         # Text mode reads mutmut's carriage-return progress updates as lines.
         process = subprocess.Popen(command, cwd=WORK_DIR, stdout=subprocess.PIPE,
                                    stderr=subprocess.STDOUT, text=True, errors="replace",
-                                   env={**os.environ, "PYTHONUNBUFFERED": "1"})
+                                   env={**os.environ, "PYTHONUNBUFFERED": "1",
+                                        "LIFEFISH_SKIP_SLOW": "1"})
         for line in process.stdout:
             log.write(line)
             match = re.search(r"(\d+/\d+)\s+(.*)", line)

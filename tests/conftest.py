@@ -33,3 +33,16 @@ def pytest_unconfigure(config):
         sys.stdout.flush()
         sys.stderr.flush()
         os._exit(config.stash.get(_EXIT_STATUS, 0))
+
+
+SKIP_SLOW_VARIABLE = "LIFEFISH_SKIP_SLOW"
+"""Set to 1 (scripts/mutation sets it), the tests marked slow are left out."""
+
+
+def pytest_collection_modifyitems(config, items):
+    if os.environ.get(SKIP_SLOW_VARIABLE) != "1":
+        return
+    slow = [item for item in items if item.get_closest_marker("slow")]
+    if slow:
+        config.hook.pytest_deselected(items=slow)
+        items[:] = [item for item in items if not item.get_closest_marker("slow")]

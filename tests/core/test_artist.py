@@ -172,6 +172,7 @@ def group_figures(parameters, seed, fish=20):
     return analysis.analyze(traj)["group"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", SEEDS)
 def test_sociality_takes_a_fish_out_of_its_school_or_puts_it_in_one(seed):
     school = presets.load_preset("neon_tetra")

@@ -41,6 +41,12 @@ def test_draws_depend_on_the_fish_and_its_counter_only():
     np.testing.assert_array_equal(together[1], alone[0])
     expected = random_streams.uniform_channels(keys, np.zeros(3), decision.DECISION_CHANNELS)
     np.testing.assert_array_equal(together, expected)
+    # Every counter of a block, and on into the next, draws its own values.
+    for counter in range(1, decision.DRAW_BLOCK + 3):
+        np.testing.assert_array_equal(
+            draws.take(np.array([0, 2]), np.array([counter, counter])),
+            random_streams.uniform_channels(keys[[0, 2]], np.full(2, counter),
+                                            decision.DECISION_CHANNELS))
     # Far past one block the values are still those of the counter.
     later = draws.take(np.array([2]), np.array([70]))
     np.testing.assert_array_equal(

@@ -20,17 +20,20 @@ def median(state, figure):
     return statistics.median(figures(state, seed)[figure] for seed in SEEDS)
 
 
+@pytest.mark.slow
 def test_a_school_is_polarised_and_does_not_mill():
     assert median("school", "polarisation") > 0.6
     assert median("school", "milling_index") < 0.35
 
 
+@pytest.mark.slow
 def test_a_swarm_is_close_knit_without_order():
     assert median("swarm", "nearest_neighbour_body_lengths") < 1.0
     assert median("swarm", "polarisation") < 0.45
     assert median("swarm", "milling_index") < 0.3
 
 
+@pytest.mark.slow
 def test_a_mill_turns_around_its_centre():
     assert median("mill", "milling_index") > 0.4
     assert median("mill", "milling_index") > median("mill", "polarisation")

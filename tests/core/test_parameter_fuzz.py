@@ -5,10 +5,13 @@ exactly the values drawn, or refused with a ParameterError or PresetError
 naming a parameter that is outside its range; no other exception escapes.
 (The bake operator: tests/blender/test_bake_fuzz.py.)"""
 
+import pytest
+
 import parameter_fuzz as fuzz
 from lifefish_addon.core import parameters, presets
 
 
+@pytest.mark.slow
 def test_every_drawn_set_is_accepted_as_drawn_or_refused_naming_a_parameter(tmp_path):
     accepted, refused_outside = 0, set()
     for index in range(fuzz.CASES):

@@ -11,10 +11,13 @@ seeds:
   and turns only at the glass.
 """
 
+import pytest
+
 from lifefish_addon.core.motion_modules import NATURAL_SLOWDOWN, SLOWDOWN
 from preset_runs import analysed_over_seeds, over_seeds
 
 
+@pytest.mark.slow
 def test_p3_switches_module_most_often_and_p1_least():
     """Switches per minute: P1 about 6, P2 51-55, P3 160-164 (P2's rate is
     its free matrix's: 60 in open water)."""

@@ -75,6 +75,7 @@ def test_a_preset_without_a_well_formed_realism_line_is_refused(tmp_path):
         benchmark.preset_targets(reversed_range)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", benchmark.SPECIES)
 def test_skewness_of_the_acceleration_change_is_in_the_stated_range(name):
     assert_in_range(name, "acceleration_skewness", *stated(name)["acceleration_skewness"])
@@ -121,6 +122,7 @@ def test_no_tail_beat_above_half_the_frame_rate(name, fps):
     assert_in_range(name, f"max_beat_hz_{fps:g}", 0.0, 0.5 * fps)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("figure", benchmark.PATTERN_RANKED)
 def test_patterns_rank_p1_p2_p3(figure):
     """Module switches per minute and the spread of the acceleration change,
@@ -130,6 +132,7 @@ def test_patterns_rank_p1_p2_p3(figure):
         assert ranked == sorted(ranked) and len(set(ranked)) == 3, (figure, seed, ranked)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", SEEDS)
 def test_the_benchmark_table_marks_no_miss(seed):
     """The benchmark's own verdict on the same runs: one header and nine

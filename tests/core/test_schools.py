@@ -37,6 +37,7 @@ def median_over_seeds(name, fish, *keys, sociable=True):
     return statistics.median(values)
 
 
+@pytest.mark.slow
 def test_thirty_neon_tetras_school_and_keep_their_bodies_apart():
     assert median_over_seeds("neon_tetra", 30, "polarisation", "second_half_mean") > 0.6
     spacing = median_over_seeds("neon_tetra", 30, "nearest_neighbour_body_lengths",
@@ -45,6 +46,7 @@ def test_thirty_neon_tetras_school_and_keep_their_bodies_apart():
     assert median_over_seeds("neon_tetra", 30, "overlap_fraction") < 0.005
 
 
+@pytest.mark.slow
 def test_without_the_social_terms_the_same_tetras_swim_each_alone():
     assert median_over_seeds("neon_tetra", 30, "polarisation", "second_half_mean",
                              sociable=False) < 0.35
@@ -55,6 +57,7 @@ def test_without_the_social_terms_the_same_tetras_swim_each_alone():
     assert together < 0.6 * alone
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["zebrafish", "goldfish"])
 def test_shoaling_species_gather(name):
     apart = median_over_seeds(name, 12, "nearest_neighbour_body_lengths", "median",
@@ -62,6 +65,7 @@ def test_shoaling_species_gather(name):
     assert median_over_seeds(name, 12, "nearest_neighbour_body_lengths", "median") < apart
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["angelfish", "clownfish"])
 def test_solitary_species_keep_their_distance(name):
     alone = median_over_seeds(name, 8, "nearest_neighbour_body_lengths", "p10",

@@ -53,6 +53,7 @@ def median_speed(name):
     return over_seeds(name, "median_speed", solitary=True)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("small", SMALL)
 def test_small_fish_swim_faster_in_body_lengths_than_large_ones(small):
     """Zebrafish and neon tetras (3.7-4.0 L/s) against goldfish (1.1) and
