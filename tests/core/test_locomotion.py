@@ -213,3 +213,33 @@ def test_heading_is_the_unit_forward_axis_of_yaw_and_pitch():
                                                math.cos(-0.3) * math.sin(1.0),
                                                math.sin(-0.3)])
     np.testing.assert_allclose(np.linalg.norm(forward, axis=0), 1.0)
+
+
+def _unit(*vector):
+    vector = np.array(vector, float)
+    return vector / np.linalg.norm(vector)
+
+
+def test_turn_towards_turns_at_most_the_limit_in_the_plane_of_the_two_headings():
+    forward = np.column_stack((_unit(1, 0, 0), _unit(0, 1, 0), _unit(1, 0, 0), _unit(0, 0, 1)))
+    target = np.column_stack((_unit(0, 1, 0), _unit(0, 0, 1), _unit(1, 1, 1), _unit(1, 0, 0)))
+    limit = np.array([0.3, 0.5, 0.2, 2.0])
+    turned = locomotion.turn_towards(forward, target, limit)
+    np.testing.assert_allclose(np.linalg.norm(turned, axis=0), 1.0)
+    # 0.3 rad from +x round towards +y; 0.5 rad from +y up towards +z.
+    np.testing.assert_allclose(turned[:, 0], [np.cos(0.3), np.sin(0.3), 0.0], atol=1e-12)
+    np.testing.assert_allclose(turned[:, 1], [0.0, np.cos(0.5), np.sin(0.5)], atol=1e-12)
+    # 0.2 rad along the great circle from +x towards (1, 1, 1): y and z grow alike.
+    angle_to_target = np.arccos(1.0 / np.sqrt(3.0))
+    assert np.arccos(turned[:, 2] @ forward[:, 2]) == pytest.approx(0.2)
+    assert np.arccos(turned[:, 2] @ target[:, 2]) == pytest.approx(angle_to_target - 0.2)
+    assert turned[1, 2] == pytest.approx(turned[2, 2])
+    # Within the limit the heading is the target.
+    np.testing.assert_allclose(turned[:, 3], target[:, 3])
+
+
+def test_turn_towards_a_heading_it_already_has_keeps_it():
+    # (1, 1, 1) / sqrt(3) dotted with itself rounds to just over 1.
+    forward = np.column_stack((_unit(0.6, 0.8, 0.0), _unit(1, 1, 1)))
+    turned = locomotion.turn_towards(forward, forward.copy(), np.array([0.1, 0.1]))
+    np.testing.assert_allclose(turned, forward)
