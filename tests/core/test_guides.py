@@ -7,11 +7,12 @@ import pytest
 from lifefish_addon.core import guides
 from lifefish_addon.core.parameters import ParameterError
 
-CORNER = guides.Path(points_m=np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0]]))
-"""Open: 1 m along +x, then 1 m along +y (2 m in all)."""
-SQUARE = guides.Path(points_m=np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0],
-                                        [0.0, 1.0, 0.0]]), cyclic=True)
-"""Closed: the unit square, 4 m round."""
+CORNER = guides.Path(points_m=np.array([[0.0, 0.0, 0.0], [2.0, 0.0, 0.0], [2.0, 0.5, 0.0]]))
+"""Open: 2 m along +x, then 0.5 m along +y (2.5 m in all; legs of other
+lengths than 1 m, so that a length multiplied instead of divided shows)."""
+SQUARE = guides.Path(points_m=np.array([[0.0, 0.0, 0.0], [2.0, 0.0, 0.0], [2.0, 0.5, 0.0],
+                                        [0.0, 0.5, 0.0]]), cyclic=True)
+"""Closed: a 2 m x 0.5 m rectangle, 5 m round."""
 
 
 def aim(path, positions, lookahead, lateral=None):
@@ -25,48 +26,48 @@ def aim(path, positions, lookahead, lateral=None):
 
 
 def test_the_target_is_the_lookahead_past_the_nearest_point_of_the_path():
-    point, finished = aim(CORNER, [[0.2, 0.1, 0.0],      # beside the first leg
-                                   [0.9, -0.05, 0.0],    # round the corner
-                                   [1.05, 0.6, 0.0],     # beside the second leg
+    point, finished = aim(CORNER, [[0.4, 0.1, 0.0],      # beside the first leg
+                                   [1.9, -0.05, 0.0],    # round the corner
+                                   [2.05, 0.25, 0.0],    # beside the second leg
                                    [-0.3, 0.0, 0.0]],    # before the start
                           [0.3, 0.4, 0.1, 0.25])
-    np.testing.assert_allclose(point, [[0.5, 0.0, 0.0], [1.0, 0.3, 0.0], [1.0, 0.7, 0.0],
+    np.testing.assert_allclose(point, [[0.7, 0.0, 0.0], [2.0, 0.3, 0.0], [2.0, 0.35, 0.0],
                                        [0.25, 0.0, 0.0]], atol=1e-12)
     assert not finished.any()
 
 
 def test_past_the_end_of_an_open_path_the_target_is_its_end_and_the_fish_is_done():
-    point, finished = aim(CORNER, [[1.0, 0.95, 0.0], [1.0, 0.5, 0.0]], [0.2, 0.2])
-    np.testing.assert_allclose(point[0], [1.0, 1.0, 0.0], atol=1e-12)
-    np.testing.assert_allclose(point[1], [1.0, 0.7, 0.0], atol=1e-12)
+    point, finished = aim(CORNER, [[2.0, 0.45, 0.0], [2.0, 0.1, 0.0]], [0.2, 0.2])
+    np.testing.assert_allclose(point[0], [2.0, 0.5, 0.0], atol=1e-12)
+    np.testing.assert_allclose(point[1], [2.0, 0.3, 0.0], atol=1e-12)
     assert finished.tolist() == [True, False]
 
 
 def test_the_end_reached_exactly_counts_as_done():
-    _, finished = aim(CORNER, [[1.0, 0.8, 0.0]], 0.2)
+    _, finished = aim(CORNER, [[2.0, 0.25, 0.0]], 0.25)
     assert finished.tolist() == [True]
 
 
 def test_a_closed_path_wraps_round_and_is_never_done():
-    point, finished = aim(SQUARE, [[0.05, 0.5, 0.0], [0.5, 1.02, 0.0]], [0.7, 0.1])
-    # On the closing leg (0, 1) -> (0, 0) at 3.5 m; 0.7 m on is 0.2 m into the first.
-    np.testing.assert_allclose(point[0], [0.2, 0.0, 0.0], atol=1e-12)
-    # On the third leg (1, 1) -> (0, 1), halfway: 0.1 m on, towards x = 0.
-    np.testing.assert_allclose(point[1], [0.4, 1.0, 0.0], atol=1e-12)
+    point, finished = aim(SQUARE, [[0.05, 0.25, 0.0], [1.0, 0.52, 0.0]], [0.7, 0.1])
+    # On the closing leg (0, 0.5) -> (0, 0) at 4.75 m; 0.7 m on is 0.45 m into the first.
+    np.testing.assert_allclose(point[0], [0.45, 0.0, 0.0], atol=1e-12)
+    # On the third leg (2, 0.5) -> (0, 0.5), halfway: 0.1 m on, towards x = 0.
+    np.testing.assert_allclose(point[1], [0.9, 0.5, 0.0], atol=1e-12)
     assert not finished.any()
 
 
 def test_the_lateral_offset_moves_the_target_across_and_up_the_tube():
-    point, _ = aim(CORNER, [[0.2, 0.0, 0.0], [1.0, 0.2, 0.0]], 0.3,
+    point, _ = aim(CORNER, [[0.4, 0.0, 0.0], [2.0, 0.1, 0.0]], 0.3,
                    lateral=[[0.1, 0.1], [0.05, -0.02]])
     # Along +x the horizontal normal is -y (heading x up), the upward one +z;
     # along +y it is +x.
-    np.testing.assert_allclose(point[0], [0.5, -0.1, 0.05], atol=1e-12)
-    np.testing.assert_allclose(point[1], [1.1, 0.5, -0.02], atol=1e-12)
+    np.testing.assert_allclose(point[0], [0.7, -0.1, 0.05], atol=1e-12)
+    np.testing.assert_allclose(point[1], [2.1, 0.4, -0.02], atol=1e-12)
 
 
 def test_a_vertical_leg_takes_x_as_its_horizontal_normal():
-    rising = guides.Path(points_m=np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 1.0]]))
+    rising = guides.Path(points_m=np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 2.0]]))
     point, _ = aim(rising, [[0.0, 0.0, 0.2]], 0.3, lateral=[[0.1], [0.2]])
     np.testing.assert_allclose(point[0], [0.1, -0.2, 0.5], atol=1e-12)
 
@@ -74,11 +75,11 @@ def test_a_vertical_leg_takes_x_as_its_horizontal_normal():
 def test_path_segments_start_at_each_point_and_close_a_cyclic_path():
     start, vector, arc = SQUARE.segments()
     np.testing.assert_allclose(start, SQUARE.points_m)
-    np.testing.assert_allclose(vector[-1], [0.0, -1.0, 0.0])
-    np.testing.assert_allclose(arc, [0.0, 1.0, 2.0, 3.0])
+    np.testing.assert_allclose(vector[-1], [0.0, -0.5, 0.0])
+    np.testing.assert_allclose(arc, [0.0, 2.0, 2.5, 4.5])
     start, vector, arc = CORNER.segments()
     assert start.shape == vector.shape == (2, 3)
-    np.testing.assert_allclose(arc, [0.0, 1.0])
+    np.testing.assert_allclose(arc, [0.0, 2.0])
 
 
 GUIDE = guides.Guide(time_s=np.array([0.0, 1.0, 3.0]),
@@ -170,3 +171,17 @@ def test_ball_offsets_cover_the_unit_ball_evenly():
     np.testing.assert_allclose(
         guides.ball_offsets(np.array([0.125]), np.array([1.0]), np.array([0.0])),
         [[0.0], [0.0], [0.5]], atol=1e-12)
+
+
+def test_on_a_sloping_leg_the_tube_normals_are_level_and_square_to_it():
+    sloping = guides.Path(points_m=np.array([[0.0, 0.0, 0.0], [1.2, 0.0, 1.6]]))
+    point, _ = aim(sloping, [[0.3, 0.0, 0.4]], 0.5, lateral=[[0.1], [0.2]])
+    # Tangent (0.6, 0, 0.8): the horizontal normal is -y, the upward one (-0.8, 0, 0.6).
+    np.testing.assert_allclose(point[0], [0.6 - 0.16, -0.1, 0.8 + 0.12], atol=1e-12)
+
+
+def test_outside_a_corner_the_nearest_point_is_the_corner_itself():
+    # Beyond the end of the first leg, and as far from the corner as from
+    # the line of that leg: the corner (2, 0) is the nearest point, 2 m along.
+    point, _ = aim(CORNER, [[2.3, -0.3, 0.0]], 0.1)
+    np.testing.assert_allclose(point[0], [2.0, 0.1, 0.0], atol=1e-12)
