@@ -76,10 +76,8 @@ BUGS = (
         "self._food_available[eaten] = False", "pass",
         ("tests/core/test_simulation.py::test_eaten_food_is_gone",)),
     Bug("orientation not interpolated between ticks", SIMULATION,
-        "output.yaw_pitch_quaternion(state.yaw,\n"
-        "                                                                           state.pitch)",
-        "output.yaw_pitch_quaternion(motion.attitude[0],\n"
-        "                                                                           motion.attitude[1])",
+        "output.yaw_pitch_quaternion(state.yaw, state.pitch)",
+        "output.yaw_pitch_quaternion(motion.attitude[0], motion.attitude[1])",
         ("tests/core/test_simulation.py::test_frame_rates_between_ticks_sample_position_and_orientation",)),
     Bug("scene.render.fps_base ignored", "lifefish_addon/blender/jobs.py",
         "fps = scene.render.fps / scene.render.fps_base", "fps = scene.render.fps",
