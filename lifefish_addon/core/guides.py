@@ -109,7 +109,7 @@ def target_on_path(path: Path, position_m: np.ndarray, lookahead_m: np.ndarray,
     rows = np.arange(best.size)
     reached = arc[best] + along[rows, best] * length[best]
     wanted = reached + lookahead_m
-    finished = ~path.cyclic & (wanted >= total)
+    finished = (not path.cyclic) & (wanted >= total)
     wanted = np.mod(wanted, total) if path.cyclic else np.minimum(wanted, total)
     segment = np.clip(np.searchsorted(arc, wanted, side="right") - 1, 0, len(arc) - 1)
     fraction = np.clip((wanted - arc[segment]) / length[segment], 0.0, 1.0)

@@ -95,3 +95,11 @@ def test_fish_interact_through_one_food_particle_but_one_fish_alone_does_not():
     assert not fish_interact([solitary] * 2, food_count=0)
     assert not fish_interact([solitary], food_count=3)
     assert fish_interact([presets.load_preset("neon_tetra")] * 2, food_count=0)
+
+
+def test_a_fish_past_the_end_of_an_open_path_swims_free_and_one_before_it_is_directed():
+    # The path runs from x = -0.8 to 0.8; the first fish is within its lookahead
+    # of the end, the second well before it.
+    directing, _ = directed([[0.79, 0.0, 0.5], [-0.5, 0.0, 0.5]], guide_of=[-1, -1],
+                            path_of=[0, 0])
+    assert directing.active.tolist() == [False, True]

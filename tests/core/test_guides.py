@@ -40,6 +40,7 @@ def test_past_the_end_of_an_open_path_the_target_is_its_end_and_the_fish_is_done
     point, finished = aim(CORNER, [[2.0, 0.45, 0.0], [2.0, 0.1, 0.0]], [0.2, 0.2])
     np.testing.assert_allclose(point[0], [2.0, 0.5, 0.0], atol=1e-12)
     np.testing.assert_allclose(point[1], [2.0, 0.3, 0.0], atol=1e-12)
+    assert finished.dtype == bool
     assert finished.tolist() == [True, False]
 
 
