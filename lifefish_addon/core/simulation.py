@@ -429,10 +429,11 @@ class Simulation:
         p = fish.p
         mode = self._mode[deciding]
         previous = self._module[deciding]
-        if self._tick:
-            rows = fish.transition_cumulative[deciding, mode, previous]
-        else:                                   # every fish's first module
-            rows = fish.initial_cumulative[deciding]
+        # A fish's first module comes from the initial distribution (at the
+        # run-up's first tick, or the shot's), every later one from its matrix.
+        first = (self._decision_count[deciding] == 0)[:, None]
+        rows = np.where(first, fish.initial_cumulative[deciding],
+                        fish.transition_cumulative[deciding, mode, previous])
         module_draw, theta_draw, phi_draw, force_draw, duration_draw = \
             self._draws.take(deciding, self._decision_count[deciding]).T
         chosen = decision.select_next(rows, module_draw)

@@ -103,3 +103,18 @@ def test_a_fish_past_the_end_of_an_open_path_swims_free_and_one_before_it_is_dir
     directing, _ = directed([[0.79, 0.0, 0.5], [-0.5, 0.0, 0.5]], guide_of=[-1, -1],
                             path_of=[0, 0])
     assert directing.active.tolist() == [False, True]
+
+
+@pytest.mark.parametrize("preroll_s", [0.0, 1.0])
+def test_a_fishs_first_module_comes_from_the_initial_distribution_with_or_without_a_run_up(
+        preroll_s):
+    from lifefish_addon.core.tank import Tank
+    # Every first module is a cruise; after a voluntary slowdown (the matrix's
+    # last row, which a run-up's "no module yet" would index) never.
+    never_cruise = ((0.5, 0.5, 0.0, 0.0),) * 4
+    fish = dataclasses.replace(FishParameters(), initial_distribution=(0.0, 0.0, 1.0, 0.0),
+                               free_transition=never_cruise, target_transition=never_cruise)
+    simulation = Simulation([fish] * 6, fish_seeds(3, 6), Tank(**TANK_KWARGS), 1.0, 24,
+                            preroll_s=preroll_s)
+    simulation._run_tick()
+    assert simulation._module.tolist() == [2] * 6
