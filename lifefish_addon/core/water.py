@@ -110,7 +110,6 @@ class BoxWater:
 
     def __init__(self, tank: Tank, body_length_m: np.ndarray):
         margin = BODY_MARGIN_BODY_LENGTHS * np.asarray(body_length_m, float)
-        self.tank = tank
         self.center = np.asarray(tank.center_m, float)[:, None]
         self.low = np.asarray(tank.minimum_m, float)[:, None] + margin     # (3, N), own axes
         self.high = np.asarray(tank.maximum_m, float)[:, None] - margin
