@@ -243,3 +243,8 @@ def test_turn_towards_a_heading_it_already_has_keeps_it():
     forward = np.column_stack((_unit(0.6, 0.8, 0.0), _unit(1, 1, 1)))
     turned = locomotion.turn_towards(forward, forward.copy(), np.array([0.1, 0.1]))
     np.testing.assert_allclose(turned, forward)
+
+
+def test_a_turn_slower_than_one_radian_a_second_is_still_held_to_a_smaller_limit():
+    limited = locomotion.limit_turn_rate(np.array([[0.6], [0.0]]), np.array([0.3]))
+    np.testing.assert_allclose(limited, [[0.3], [0.0]])

@@ -135,3 +135,13 @@ def test_eaten_food_is_lost_only_by_the_fish_chasing_it():
     memory.lose_eaten(np.array([1]))
     np.testing.assert_array_equal(memory.kind, [NO_TARGET, WALL_TARGET, FOOD_TARGET])
     np.testing.assert_array_equal(memory.time_left_s, [0.0, 0.4, 0.4])
+
+
+def test_food_out_of_sight_is_still_chased_for_the_memory_time():
+    memory = SensoryMemory(1)
+    store(memory, food=3)
+    for _ in range(3):                              # 0.2 s of memory
+        store(memory)
+        assert memory.kind[0] == FOOD_TARGET and memory.food[0] == 3
+    store(memory)
+    assert memory.kind[0] == NO_TARGET

@@ -65,3 +65,12 @@ def test_a_tank_given_in_whole_metres_is_recorded_in_floats():
                           Tank(center_m=(0, 0, 1), size_m=(1, 1, 1)), 0.1, 24.0)
     assert trajectory.tank_center.dtype == trajectory.tank_size.dtype == np.float64
     np.testing.assert_array_equal(trajectory.tank_center, [0.0, 0.0, 1.0])
+
+
+def test_each_result_is_its_own_copy():
+    from lifefish_addon.core.simulation import Simulation
+    simulation = Simulation([FishParameters()], fish_seeds(1, 1), TANK, 0.2, 24.0,
+                            food_positions_m=FOOD)
+    first = simulation.result()
+    first.food_position[0, 0] = 99.0
+    assert simulation.result().food_position[0, 0] == 0.3
