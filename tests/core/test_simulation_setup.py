@@ -10,26 +10,14 @@ import pytest
 from lifefish_addon.core import analysis
 from lifefish_addon.core.motion_modules import (ACCELERATION, FREE_SWIMMING, SLOWDOWN,
                                                 TARGET_SWIMMING)
-from lifefish_addon.core.parameters import FishParameters, ParameterError
+from lifefish_addon.core.parameters import ParameterError
 from lifefish_addon.core.random_streams import fish_seeds
-from lifefish_addon.core.simulation import CONTROL_INTERVAL_S, Simulation, simulate
+from lifefish_addon.core.simulation import Simulation, simulate
 from lifefish_addon.core.tank import Tank
 from lifefish_addon.core.water import BODY_MARGIN_BODY_LENGTHS
 
-TANK = Tank(center_m=(0.0, 0.0, 0.25), size_m=(1.2, 0.6, 0.5))
-BIG_TANK = Tank(center_m=(0.0, 0.0, 0.0), size_m=(400.0, 400.0, 400.0))
-FISH = FishParameters()
-L = FISH.body_length_m
-TICK = CONTROL_INTERVAL_S
-
-STRAIGHT = FISH.replace(phi_deflection_rad=0.0, theta_deflection_rad=0.0,
-                        target_phi_deflection_rad=0.0, target_theta_deflection_rad=0.0,
-                        force_jitter=0.0, module_duration_jitter=(0.0,) * 4,
-                        wall_perception_body_lengths=0.0)
-"""A fish without random deflections, blind to the glass: it swims where it is
-aimed and nothing else turns it."""
-KICK_FIRST = (1.0, 0.0, 0.0, 0.0)
-GLIDE_FIRST = (0.0, 1.0, 0.0, 0.0)
+from simulation_fixtures import (BIG_TANK, FISH, GLIDE_FIRST, KICK_FIRST, L, STRAIGHT,
+                                 TANK, TICK)
 
 
 def starts(fish, seeds, tank):

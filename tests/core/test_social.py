@@ -8,7 +8,7 @@ import pytest
 
 from lifefish_addon.core import social
 
-L = 0.03
+from social_calls import L, turns
 
 
 @pytest.mark.parametrize("seed", [1, 2, 3])
@@ -28,17 +28,9 @@ def test_grid_pairs_are_every_pair_within_the_radius(seed):
     np.testing.assert_allclose(distance, np.linalg.norm(offset, axis=0))
 
 
-def one_turn(position, forward, attraction=0.0, alignment=0.0, count=2, kind=None,
-             other=1.0, fov=2 * math.pi, speed_gain=0.0):
-    position = np.asarray(position, float).T
-    forward = np.asarray(forward, float).T
-    n = position.shape[1]
-    full = lambda value: np.full(n, float(value))
-    grid = social.NeighbourGrid(position, 10 * L)
-    return social.social_turn(
-        grid, np.array([0]), forward, np.zeros(n, int) if kind is None else np.array(kind),
-        full(other), full(math.cos(fov / 2)), full(10 * L), full(L), full(6.7 * L),
-        full(6.7 * L), full(attraction), full(alignment), np.full(n, count), full(speed_gain))
+def one_turn(position, forward, fov=2 * math.pi, **options):
+    """The turn of fish 0 with a field of view of ``fov`` (rad)."""
+    return turns(position, forward, cos_half_fov=math.cos(fov / 2), **options)
 
 
 def test_attraction_follows_calovis_form():

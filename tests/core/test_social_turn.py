@@ -11,29 +11,12 @@ import pytest
 
 from lifefish_addon.core import social
 
-L = 0.03
-D0 = L                       # preferred distance
-L_ATT = L_ALI = 6.7 * L      # attraction and alignment ranges
+from social_calls import D0, L, L_ALI, L_ATT, turns
 
 
 def horizontal(yaw_deg, pitch_deg=0.0):
     yaw, pitch = math.radians(yaw_deg), math.radians(pitch_deg)
     return [math.cos(pitch) * math.cos(yaw), math.cos(pitch) * math.sin(yaw), math.sin(pitch)]
-
-
-def turns(position, forward, kick=(0,), attraction=0.0, alignment=0.0, count=2, kind=None,
-          other=1.0, cos_half_fov=-1.0, speed_gain=0.0):
-    """social_turn for the fish ``kick`` among fish at ``position`` (rows),
-    heading ``forward`` (rows); every fish has the same parameters."""
-    position = np.asarray(position, float).T
-    forward = np.asarray(forward, float).T
-    n = position.shape[1]
-    full = lambda value: np.full(n, float(value))
-    grid = social.NeighbourGrid(position, 10 * L)
-    return social.social_turn(
-        grid, np.array(kick), forward, np.zeros(n, int) if kind is None else np.array(kind),
-        full(other), full(cos_half_fov), full(10 * L), full(D0), full(L_ATT), full(L_ALI),
-        full(attraction), full(alignment), np.full(n, count), full(speed_gain))
 
 
 def f_att(d):
