@@ -83,17 +83,39 @@ def limit_turn_rate(turn_rate: np.ndarray, max_rate: np.ndarray) -> np.ndarray:
     return turn_rate * np.minimum(1.0, max_rate / np.maximum(rate, 1e-300))
 
 
+SIDELESS_LENGTH = 1e-6
+"""A target whose part across the heading is shorter than this, within about
+a microradian of straight behind (or ahead), has lost its side to rounding:
+:func:`turn_towards` turns to a fixed side instead."""
+
+
 def turn_towards(forward: np.ndarray, target: np.ndarray, max_angle_rad: np.ndarray
                  ) -> np.ndarray:
     """Unit headings (3, K) turned from ``forward`` towards ``target`` (both
-    unit, (3, K)) by at most ``max_angle_rad`` (K,), in their common plane."""
+    unit, (3, K)) by at most ``max_angle_rad`` (K,), in their common plane.
+
+    A target straight behind (its part across the heading shorter than
+    :data:`SIDELESS_LENGTH`) shares no plane with the heading: the heading
+    then turns to its left about its own up axis (a level fish stays level),
+    or, pointing straight up or down, towards world +x. (So does a target
+    straight ahead, when the limit is smaller than a microradian.)
+    """
     cos_angle = np.clip(forward[0] * target[0] + forward[1] * target[1]
                         + forward[2] * target[2], -1.0, 1.0)
     angle = np.arccos(cos_angle)
     side = target - cos_angle * forward
     length = np.sqrt(side[0] * side[0] + side[1] * side[1] + side[2] * side[2])
+    side = side / np.maximum(length, 1e-300)
+    sideless = length < SIDELESS_LENGTH
+    if sideless.any():
+        across = np.hypot(forward[0], forward[1])
+        inverse_across = 1.0 / np.maximum(across, 1e-300)
+        left = np.array((-forward[1] * inverse_across, forward[0] * inverse_across,
+                         np.zeros_like(across)))
+        left[0, across == 0.0] = 1.0                  # straight up or down
+        side = np.where(sideless, left, side)
     turn = np.minimum(angle, max_angle_rad)
-    turned = forward * np.cos(turn) + side * (np.sin(turn) / np.maximum(length, 1e-300))
+    turned = forward * np.cos(turn) + side * np.sin(turn)
     return np.where(angle <= max_angle_rad, target, turned)
 
 
