@@ -204,6 +204,28 @@ def test_position_moves_along_the_turn_chord():
                                                                                rel=1e-5)
 
 
+def test_a_pitching_turn_at_constant_rate_and_speed_follows_its_arc():
+    """A turn in the vertical plane: the exact arc of radius v / omega, the
+    pitch growing at omega from 0, at constant speed."""
+    speed, rate, yaw = 0.3, 5.0, 0.7
+    start = body(speed=speed, yaw=yaw, pitch_rate=rate)
+    held = locomotion.holding_thrust(np.array([speed]), np.array([1.25]), np.array([4.0]))
+    motion = segment(start, thrust=held[0], damping=15.0, pitch_acc=15.0 * rate,
+                     max_rate=10.0, max_pitch=1.0)
+    for t in (0.25 * TICK, 0.5 * TICK, TICK):
+        state = motion.at(t)
+        angle = rate * t                                      # 0.3 rad over a tick
+        radius = speed / rate
+        along, up = radius * math.sin(angle), radius * (1.0 - math.cos(angle))
+        expected = [along * math.cos(yaw), along * math.sin(yaw), up]
+        np.testing.assert_allclose(state.pitch, [angle], rtol=1e-12)
+        np.testing.assert_allclose(state.speed, [speed], rtol=1e-12)
+        # The chord's shortening may be a series: 5e-5 of the distance allows
+        # its error at 0.3 rad, (17 / 360) (a / 2)^4 = 2.4e-5 for 1 - c^2 / 24.
+        np.testing.assert_allclose(state.position[:, 0], expected, rtol=0,
+                                   atol=5e-5 * speed * t)
+
+
 def test_heading_is_the_unit_forward_axis_of_yaw_and_pitch():
     attitude = np.array([[0.0, math.pi / 2, 1.0], [0.0, 0.0, -0.3]])
     forward = locomotion.heading(attitude)
@@ -248,3 +270,43 @@ def test_turn_towards_a_heading_it_already_has_keeps_it():
 def test_a_turn_slower_than_one_radian_a_second_is_still_held_to_a_smaller_limit():
     limited = locomotion.limit_turn_rate(np.array([[0.6], [0.0]]), np.array([0.3]))
     np.testing.assert_allclose(limited, [[0.3], [0.0]])
+
+
+def test_a_target_straight_behind_turns_the_heading_by_the_limit_to_its_left():
+    yaw, pitch = 0.7, 0.3
+    forward = np.column_stack((_unit(1, 0, 0), locomotion.heading(np.array([yaw, pitch])),
+                               _unit(0, 0, 1), _unit(0, 0, -1), _unit(0, 1, 0),
+                               _unit(1, 0, 0)))
+    target = -forward
+    target[:, 4] = _unit(1e-9, -1, 0)         # a nanoradian off straight behind
+    # 150 degrees round to the right: behind, but on a side of its own.
+    target[:, 5] = [math.cos(math.radians(150)), -math.sin(math.radians(150)), 0.0]
+    limit = np.array([0.3, 0.2, 0.5, 0.4, 0.25, 0.1])
+    turned = locomotion.turn_towards(forward, target, limit)
+    np.testing.assert_allclose(np.linalg.norm(turned, axis=0), 1.0, rtol=1e-14)
+    cross = np.linalg.norm(np.cross(forward.T, turned.T), axis=1)
+    np.testing.assert_allclose(np.arctan2(cross, np.sum(forward * turned, axis=0)), limit,
+                               rtol=1e-12)
+    np.testing.assert_allclose(turned[:, 5], [math.cos(0.1), -math.sin(0.1), 0.0], atol=1e-15)
+    # Level and to the left: +x turns towards +y, +y towards -x.
+    np.testing.assert_allclose(turned[:, 0], [math.cos(0.3), math.sin(0.3), 0.0], atol=1e-15)
+    np.testing.assert_allclose(turned[:, 4], [-math.sin(0.25), math.cos(0.25), 0.0],
+                               atol=1e-12)
+    # The pitched fish turns about its own up axis: towards its level left.
+    left = np.array([-math.sin(yaw), math.cos(yaw), 0.0])
+    np.testing.assert_allclose(turned[:, 1], forward[:, 1] * math.cos(0.2)
+                               + left * math.sin(0.2), atol=1e-15)
+    # Straight up or down, the turn goes towards +x.
+    np.testing.assert_allclose(turned[:, 2], [math.sin(0.5), 0.0, math.cos(0.5)], atol=1e-15)
+    np.testing.assert_allclose(turned[:, 3], [math.sin(0.4), 0.0, -math.cos(0.4)], atol=1e-15)
+
+
+def test_a_target_behind_whose_dot_product_rounds_below_minus_one_turns_to_a_unit_heading():
+    forward = _unit(1, 1, 1)[:, None]
+    target = -forward
+    # Summed as turn_towards sums it, the cosine rounds to just below -1.
+    assert (forward[0] * target[0] + forward[1] * target[1] + forward[2] * target[2])[0] < -1.0
+    turned = locomotion.turn_towards(forward, target, np.array([0.3]))
+    assert np.all(np.isfinite(turned))
+    assert np.linalg.norm(turned[:, 0]) == pytest.approx(1.0, rel=1e-14)
+    assert math.acos(float(turned[:, 0] @ forward[:, 0])) == pytest.approx(0.3, rel=1e-9)
