@@ -57,13 +57,19 @@ def see_walls(walls, forward: np.ndarray, speed_m_s: np.ndarray, range_m: np.nda
               lookahead_s: np.ndarray, reaction_s: float) -> WallView:
     """Perceive the walls at the start of a tick.
 
-    A wall is seen, a stimulus (4.1), when the fish heads towards it (its
-    normal in view) and its heading meets the glass within ``range_m``: at
-    incidence theta_w, a wall at perpendicular distance d is met d / cos
-    theta_w ahead. Glass the fish swims along is no stimulus; it still turns
-    the fish's kicks (:func:`wall_turn`) and makes it brake. The glass is ahead when the fish closes in on a wall
-    fast enough to reach it within ``lookahead_s``. A fish must brake when,
-    for a wall it is heading into at incidence theta_w, the room it needs to
+    Only a wall the fish heads into, cos theta_w > 0 (theta_w the angle of
+    incidence between the heading and the wall's outward normal), is seen
+    or makes it brake; glass it swims exactly along (cos theta_w = 0) or
+    away from is neither, however near.
+
+    A wall is seen, a stimulus (4.1), when the fish heads into it, its
+    normal is in view and its heading meets the glass within ``range_m``: a
+    wall at perpendicular distance d is met d / cos theta_w ahead, so glass
+    the fish glances along, heading into it at a shallow angle, is no
+    stimulus until very near; it still turns the fish's kicks
+    (:func:`wall_turn`) and can make it brake. The glass is ahead when the
+    fish closes in on a wall fast enough to reach it within ``lookahead_s``.
+    A fish must brake when, for a wall it heads into, the room it needs to
     turn parallel to the glass at its turning radius R = v / omega_max
     (``turning_radius_s`` is 1 / omega_max), R (1 - sin theta_w), plus the
     distance it covers before it can react (``reaction_s``), exceeds the
@@ -100,7 +106,10 @@ def wall_turn(direction: np.ndarray, walls, interaction_m: np.ndarray,
     sin(theta) and so the turn vanish, sin(theta) is taken as at least
     sin(:data:`HEAD_ON_INCIDENCE_RAD`), and a turn about the vertical with
     no side to it goes the way of ``turn_sign`` (N,): a fish heading into
-    the glass or a corner still turns away from it.
+    the glass or a corner still turns away from it. Only glass the heading
+    points towards turns it (cos theta_h > 0, and cos theta_v > 0 for the
+    floor and the surface): glass exactly alongside (cos 0) or behind does
+    not.
     """
     # An interaction range of 0 (a fish without personal space) weighs nothing.
     scaled = walls.distance_m / np.maximum(interaction_m, 1e-12)

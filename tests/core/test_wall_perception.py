@@ -114,3 +114,35 @@ def test_the_floor_pitches_the_fish_in_its_own_vertical_plane():
     left = np.array([-math.sin(math.radians(30)), math.cos(math.radians(30)), 0.0])
     magnitude = GAMMA * f_w(L) * o_w(math.radians(65))
     np.testing.assert_allclose(rotation[:, 0], -magnitude * left, atol=1e-12)
+
+
+def test_glass_exactly_alongside_is_neither_seen_nor_braked_for_however_near():
+    """Yaw 0 beside the +y glass, 0.012 m off: closer than the 0.015 m a fish
+    at 0.3 m/s covers before it reacts, so heading 1 degree into it, it must
+    brake; swimming exactly along it (cos theta_w = 0), or 1 degree away,
+    it sees nothing and need not brake."""
+    walls = box(y=0.012)
+
+    def view(yaw_deg):
+        return perception.see_walls(walls, heading(yaw_deg), np.array([0.3]),
+                                    np.array([3 * L]), np.array([COS_HALF_FOV]),
+                                    np.array([1 / 6.0]), np.array([0.6]), 0.05)
+    along = view(0)
+    assert walls.incidence(heading(0))[1, 0] == 0.0
+    assert not along.seen[0] and not along.must_brake[0] and not along.glass_ahead[0]
+    assert view(1).must_brake[0]
+    assert not view(-1).must_brake[0]
+
+
+def test_glass_exactly_alongside_or_behind_does_not_turn_the_heading():
+    """The +y glass at L: heading 1 degree into it turns the kick away (to
+    the right) by gamma f_w O_w(89 degrees); exactly along it (theta_h = 90
+    degrees), or 1 degree away from it, it is in view but does not turn."""
+    walls = box(y=L)
+    into, _ = turn(walls, heading(1))
+    assert into[2, 0] == pytest.approx(-GAMMA * f_w(L) * o_w(math.radians(89)))
+    assert walls.incidence(heading(0))[1, 0] == 0.0
+    for yaw_deg in (0, -1):
+        rotation, in_view = turn(walls, heading(yaw_deg))
+        assert in_view[0] == pytest.approx(f_w(L))
+        np.testing.assert_array_equal(rotation[:, 0], 0.0)
