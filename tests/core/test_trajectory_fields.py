@@ -60,11 +60,12 @@ def test_the_recorded_arrays_are_the_runs_own_not_the_callers(run):
     assert FOOD[0, 0] == 0.3
 
 
-def test_a_tank_given_in_whole_metres_is_recorded_in_floats():
+def test_a_tank_given_in_whole_metres_is_recorded_by_its_centre_and_size_in_floats():
     trajectory = simulate([FishParameters()], fish_seeds(1, 1),
-                          Tank(center_m=(0, 0, 1), size_m=(1, 1, 1)), 0.1, 24.0)
+                          Tank(center_m=(0, -2, 1), size_m=(2, 1, 3)), 0.1, 24.0)
     assert trajectory.tank_center.dtype == trajectory.tank_size.dtype == np.float64
-    np.testing.assert_array_equal(trajectory.tank_center, [0.0, 0.0, 1.0])
+    np.testing.assert_array_equal(trajectory.tank_center, [0.0, -2.0, 1.0])
+    np.testing.assert_array_equal(trajectory.tank_size, [2.0, 1.0, 3.0])
 
 
 def test_each_result_is_its_own_copy():
