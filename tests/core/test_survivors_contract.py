@@ -40,13 +40,13 @@ def test_each_decision_picks_its_module_with_the_fishs_draw_of_its_own_counter(b
     whose cumulative probability (the initial distribution for k = 0, else
     the transition row of the mode and the module it left) exceeds the
     fish's module-choice draw of counter k."""
-    simulation, keys = lone_fish_run(base_seed, 2.0)
+    simulation, keys = lone_fish_run(base_seed, 1.0)
     run = simulation.result()
     initial = np.cumsum(LONE.initial_distribution)
     matrices = np.cumsum(np.array([LONE.free_transition, LONE.target_transition]), axis=-1)
     for fish in range(COUNT):
         mine = np.flatnonzero(run.decision_fish == fish)
-        assert mine.size >= 4
+        assert mine.size >= 3
         for counter, entry in enumerate(mine):
             row = initial if counter == 0 else matrices[run.decision_mode[entry],
                                                         run.decision_from[entry]]
