@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import random_streams
+from . import random_streams, trig
 
 DRAW_BLOCK = 32
 """Decisions per fish whose random draws are made together."""
@@ -61,7 +61,9 @@ class DecisionDraws:
 
     The values are those of :func:`random_streams.uniform_channels` for the
     fish's decision counter, so blocking changes nothing but speed, and a
-    fish's draws never depend on the other fish.
+    fish's draws never depend on the other fish. The counters' share of the
+    hash (:func:`random_streams.counter_mixes`), the same for every fish, is
+    computed once per counter.
     """
 
     def __init__(self, keys: np.ndarray):
@@ -69,6 +71,16 @@ class DecisionDraws:
         self._keys = keys
         self._table = np.zeros((count, DRAW_BLOCK, len(DECISION_CHANNELS)))
         self._base = np.full(count, -DRAW_BLOCK, dtype=np.int64)
+        self._mixes = np.zeros((0, len(DECISION_CHANNELS)), dtype=np.uint64)
+
+    def _mixes_up_to(self, end: int) -> np.ndarray:
+        """The counter mixes of counters 0 to ``end`` - 1 (at least)."""
+        known = self._mixes.shape[0]
+        if end > known:
+            more = random_streams.counter_mixes(np.arange(known, max(end, 2 * known)),
+                                                DECISION_CHANNELS)
+            self._mixes = np.concatenate((self._mixes, more))
+        return self._mixes
 
     def take(self, deciding: np.ndarray, counter: np.ndarray) -> np.ndarray:
         """The (K, 5) draws of decision number ``counter`` of each deciding fish."""
@@ -77,11 +89,10 @@ class DecisionDraws:
         if stale.any():
             refill = deciding[stale]
             base = counter[stale]
-            counters = (base[:, None] + np.arange(DRAW_BLOCK)).reshape(-1)
-            draws = random_streams.uniform_channels(
-                np.repeat(self._keys[refill], DRAW_BLOCK), counters,
-                DECISION_CHANNELS)
-            self._table[refill] = draws.reshape(refill.size, DRAW_BLOCK, -1)
+            mixes = self._mixes_up_to(int(base.max()) + DRAW_BLOCK)
+            block = mixes[base[:, None] + np.arange(DRAW_BLOCK)]          # (R, block, 5)
+            self._table[refill] = random_streams.uniform_from_mixes(
+                self._keys[refill, None, None], block)
             self._base[refill] = base
             offset[stale] = 0
         return self._table[deciding, offset]
@@ -113,7 +124,8 @@ def kick_aim(yaw_rad: np.ndarray, pitch_rad: np.ndarray, wall_rotation: np.ndarr
     kept within its limit (4.1).
     """
     yaw = yaw_rad + wall_rotation[2] + yaw_deflection_rad
-    about_left = wall_rotation[1] * np.cos(yaw_rad) - wall_rotation[0] * np.sin(yaw_rad)
+    cos_yaw, sin_yaw = trig.cos_sin(yaw_rad)
+    about_left = wall_rotation[1] * cos_yaw - wall_rotation[0] * sin_yaw
     pitch = pitch_rad - about_left + pitch_deflection_rad
     return yaw, np.minimum(np.maximum(pitch, -max_pitch_rad), max_pitch_rad)
 

@@ -23,7 +23,7 @@ bounds.
 Position: the distance swum is laid along the chord of the turn, the
 direction halfway between the start and end headings, shortened as the chord
 of an arc is (exact for an arc of constant turn rate and speed, to within
-1e-5 of the distance for the 0.3 rad a fish turns at most in a tick).
+3e-5 of the distance for the 0.3 rad a fish turns at most in a tick).
 """
 
 from __future__ import annotations
@@ -31,6 +31,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
+from . import trig
 
 SMALLEST_QUADRATIC_DRAG_PER_M = 1e-12
 """e below this counts as this: the Riccati solution then tends to the
@@ -53,10 +55,11 @@ def force_components(force_n: np.ndarray, theta_rad: np.ndarray, phi_rad: np.nda
 
     The paper's local frame is left-handed: x to the right, y up, z forward.
     """
-    sin_theta = np.sin(theta_rad)
-    right = force_n * sin_theta * np.cos(phi_rad)     # eq. 5
-    up = force_n * np.cos(theta_rad)                  # eq. 6
-    forward = force_n * sin_theta * np.sin(phi_rad)   # eq. 7
+    cos_theta, sin_theta = trig.cos_sin(theta_rad)
+    cos_phi, sin_phi = trig.cos_sin(phi_rad)
+    right = force_n * sin_theta * cos_phi     # eq. 5
+    up = force_n * cos_theta                  # eq. 6
+    forward = force_n * sin_theta * sin_phi   # eq. 7
     return right, up, forward
 
 
@@ -142,7 +145,7 @@ class BodyState:
 def heading(attitude: np.ndarray) -> np.ndarray:
     """World unit vectors (3, ...) of an upright fish's forward axis, from its
     attitude (2, ...): yaw, pitch."""
-    cos, sin = np.cos(attitude), np.sin(attitude)
+    cos, sin = trig.cos_sin(attitude)
     return np.array((cos[1] * cos[0], cos[1] * sin[0], sin[1]))
 
 

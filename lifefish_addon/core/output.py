@@ -23,6 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import trig
+
 MIN_FRAMES_PER_BEAT = 3.0
 """A tail beat spans at least this many frames: left, right and between.
 Half the frame rate (2 frames a beat) is the Nyquist limit; at exactly that
@@ -70,7 +72,7 @@ def tail_segment(phase: np.ndarray, amplitude: np.ndarray, beat_speed_m_s: np.nd
 def fin_angle(max_angle_rad: np.ndarray, envelope: np.ndarray,
               phase: np.ndarray) -> np.ndarray:
     """theta_F = theta_Fmax A sin(alpha_F) (eq. 18 with the envelope A)."""
-    return max_angle_rad * envelope * np.sin(phase)                         # eq. 18
+    return max_angle_rad * envelope * trig.sine(phase)                      # eq. 18
 
 
 def yaw_pitch_quaternion(yaw_rad: np.ndarray, pitch_rad: np.ndarray) -> np.ndarray:
@@ -79,9 +81,8 @@ def yaw_pitch_quaternion(yaw_rad: np.ndarray, pitch_rad: np.ndarray) -> np.ndarr
 
     Yaw is never wrapped, so the quaternions are sign-continuous in time.
     """
-    cos_half_yaw, sin_half_yaw = np.cos(0.5 * yaw_rad), np.sin(0.5 * yaw_rad)
-    cos_half_pitch = np.cos(0.5 * pitch_rad)
-    sin_half_pitch = -np.sin(0.5 * pitch_rad)   # nose-up = negative about +Y
+    cos_half_yaw, sin_half_yaw = trig.cos_sin(0.5 * yaw_rad)
+    cos_half_pitch, sin_half_pitch = trig.cos_sin(-0.5 * pitch_rad)   # nose-up = negative about +Y
     return np.array((cos_half_yaw * cos_half_pitch,
                      -sin_half_yaw * sin_half_pitch,
                      cos_half_yaw * sin_half_pitch,

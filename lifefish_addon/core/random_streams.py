@@ -66,14 +66,26 @@ def fish_seeds(seed: int, count: int) -> np.ndarray:
     return _splitmix64(base ^ (index * _CHANNEL_STRIDE))
 
 
+def counter_mixes(counters: np.ndarray, channels: tuple[int, ...]) -> np.ndarray:
+    """(len(counters), len(channels)) uint64: the part of a draw that depends
+    on its counter and channel only, the same for every fish."""
+    counter = np.atleast_1d(np.asarray(counters)).astype(np.uint64)
+    return _splitmix64(counter[:, None] * _CHANNEL_STRIDE
+                       + _channel_offsets(channels)[None, :])
+
+
+def uniform_from_mixes(keys: np.ndarray, mixes: np.ndarray) -> np.ndarray:
+    """Uniform floats in [0, 1) of stream keys (broadcast against ``mixes``)
+    and :func:`counter_mixes`."""
+    bits = _splitmix64(keys ^ mixes)
+    return (bits >> np.uint64(11)).astype(np.float64) * _TO_UNIT
+
+
 def uniform_channels(keys: np.ndarray, counters: np.ndarray,
                      channels: tuple[int, ...]) -> np.ndarray:
-    """Uniform floats in [0, 1), shape (len(keys), len(channels))."""
-    counter = np.atleast_1d(np.asarray(counters)).astype(np.uint64)
-    mixed = _splitmix64(counter[:, None] * _CHANNEL_STRIDE
-                        + _channel_offsets(channels)[None, :])
-    bits = _splitmix64(np.atleast_1d(keys)[:, None] ^ mixed)
-    return (bits >> np.uint64(11)).astype(np.float64) * _TO_UNIT
+    """Uniform floats in [0, 1), shape (len(keys), len(channels)): key i's
+    draw for counter i on each channel."""
+    return uniform_from_mixes(np.atleast_1d(keys)[:, None], counter_mixes(counters, channels))
 
 
 def uniform(keys: np.ndarray, counters: np.ndarray, channel: int) -> np.ndarray:
