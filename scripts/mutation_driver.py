@@ -65,7 +65,7 @@ TESTS = "tests/core"
 """The tests every mutant is judged by (the core's own, no Blender)."""
 
 DEFAULT_MODULES = ("simulation", "perception", "decision", "locomotion", "memory",
-                   "output", "body_wave", "social", "water", "guides")
+                   "output", "body_wave", "social", "water", "guides", "trig")
 """The model modules, tested when no module is named. Paths relative to
 lifefish_addon/core, without .py; edit this list when the model's modules
 change."""
