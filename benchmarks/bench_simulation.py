@@ -11,7 +11,9 @@ fish-steps per second of stepping alone and of the whole run, the cost of a
 step relative to one fish, and the peak memory. Each case runs in a fresh
 process (best of three runs), so its peak resident set (Linux VmHWM) is its
 own; the tracemalloc peak of Python/numpy allocations comes from one more,
-untimed run in that process.
+untimed run in that process. A machine gauge, a fixed numpy workload of
+small-array calls timed at the start and the end, tells how fast the shared
+machine was during the run.
 
 Fish-steps are counted at the fixed reference step of 1/120 s whatever the
 core's internal integration does, so the figures stay comparable when it
@@ -80,6 +82,26 @@ def new_simulation(fish_count: int, seconds: float, school: bool = False) -> Sim
     tank = Tank(size_m=tuple(scale * side for side in Tank().size_m))
     return Simulation([presets.load_preset(SCHOOL_PRESET)] * fish_count,
                       fish_seeds(1, fish_count), tank, seconds, FPS)
+
+
+def machine_gauge_ms() -> float:
+    """The time (ms, best of 5) of a fixed numpy workload like a tick's: 20,000
+    small-array calls on 1,000 floats. The machine is shared and its speed
+    drifts; the simulation's figures move with this one."""
+    import numpy as np  # noqa: PLC0415
+    values = np.linspace(0.0, 1.0, 1000)
+    best = math.inf
+    for _ in range(5):
+        start = time.perf_counter()
+        for _ in range(4000):
+            np.tan(np.exp(values) * values + values)
+        best = min(best, time.perf_counter() - start)
+    return 1e3 * best
+
+
+def gauge_line(when: str) -> str:
+    return (f"# machine gauge {when}: {machine_gauge_ms():.1f} ms (fixed numpy work of "
+            f"small-array calls, best of 5; lower is faster)")
 
 
 def peak_rss_mib() -> float:
@@ -155,6 +177,7 @@ def main() -> int:
     print(f"# {FPS} fps output; best of {repeats}; each case in a fresh process; fish-steps "
           f"counted at 1/{1 / REFERENCE_STEP_S:.0f} s (core's control tick: "
           f"1/{1 / tick:.0f} s)")
+    print(gauge_line("at the start"), flush=True)
     print(f"{'sim s':>6} {'fish':>5} {'steps':>6} {'stepping s':>10} {'output s':>9} "
           f"{'output %':>8} {'steps/s stepping':>16} {'steps/s whole':>14} "
           f"{'us/step':>8} {'vs N=1':>7} {'peak RSS':>9} {'traced':>8}")
@@ -183,6 +206,7 @@ def main() -> int:
         print(f"target >= {TARGET_FISH_STEPS_PER_S:,} fish-steps/s at N = "
               f"{FISH_COUNTS[-1]}, {seconds:g}-s run (stepping and output): "
               f"{whole:,.0f} -> {met}")
+    print(gauge_line("at the end"))
     print(f"load average {', '.join(f'{v:.2f}' for v in os.getloadavg())} at the end")
     return 0
 
