@@ -9,6 +9,7 @@ import math
 import numpy as np
 import pytest
 
+from lifefish_addon.core import social
 from lifefish_addon.core.guides import Guide, Path
 from lifefish_addon.core.motion_modules import (FREE_SWIMMING, NATURAL_SLOWDOWN,
                                                 TARGET_SWIMMING)
@@ -349,3 +350,44 @@ def test_fish_in_a_bowl_of_water_stay_in_it():
     distance = np.linalg.norm(run.position, axis=2)
     assert np.all(distance <= radius + 1e-6)
     assert np.ptp(run.position[:, :, 0]) > 0.01
+
+
+def test_in_a_kicks_last_tick_the_tail_falls_towards_the_glide_and_before_it_rises():
+    fish = STRAIGHT.replace(force_n=0.01)
+    fps = 200
+    run = simulate([fish], [1], BIG_TANK, 2.0, fps, initial_position_m=np.zeros((1, 3)))
+    per_tick = int(round(fps * TICK))
+    starts = np.arange(0, run.time.size - per_tick, per_tick)
+    module = run.module[0, starts]
+    kick = module == 0                                                # ACCELERATION
+    last = np.flatnonzero(kick[:-1] & ~kick[1:])                      # then a glide
+    assert last.size >= 2 and np.all(kick[last - 1])                 # kicks of 2+ ticks
+    glide_amplitude = fish.tail_amplitude[NATURAL_SLOWDOWN]
+    kick_amplitude = fish.tail_amplitude[0]
+    for index in last:
+        for tick, target, time_constant in ((index - 1, kick_amplitude, fish.tail_rise_s),
+                                            (index, glide_amplitude, fish.tail_fall_s)):
+            inside = np.arange(starts[tick], starts[tick] + per_tick + 1)
+            h = run.time[inside] - run.time[inside[0]]
+            excess = run.tail_amplitude[0, inside[0]] - target
+            np.testing.assert_allclose(run.tail_amplitude[0, inside],
+                                       target + excess * np.exp(-h / time_constant),
+                                       rtol=1e-9)
+        assert run.tail_amplitude[0, starts[index] + per_tick] < run.tail_amplitude[
+            0, starts[index]]
+
+
+def test_fish_without_social_terms_never_search_for_neighbours(monkeypatch):
+    built = []
+    grid = social.NeighbourGrid
+
+    def counting_grid(*args, **kwargs):
+        built.append(1)
+        return grid(*args, **kwargs)
+
+    monkeypatch.setattr(social, "NeighbourGrid", counting_grid)
+    start = np.array([[0.0, 0.0, 0.0], [3 * L, 0.0, 0.0]])
+    simulate([STRAIGHT] * 2, fish_seeds(6, 2), BIG_TANK, 1.0, 20, initial_position_m=start)
+    assert built == []
+    simulate([SOCIAL] * 2, fish_seeds(6, 2), BIG_TANK, 1.0, 20, initial_position_m=start)
+    assert built                                                      # the probe works

@@ -150,3 +150,15 @@ def test_pairs_with_no_effect_are_never_the_most_influential():
     effect = np.array([0.0, 0.4, 0.0, 0.0])
     picked = social._most_influential(row, effect, np.full(4, 3))
     assert picked.tolist() == [1]
+
+
+def test_the_speed_pull_is_a_weighted_mean_so_one_fish_of_another_kind_pulls_in_full():
+    """One neighbour of another kind, weight 0.5, straight ahead at 3 d0: the
+    mean pull is its attraction distance, (d - d0) / d0 / (1 + (d / l_att)^2),
+    whatever its weight, and the speed scale exp(gain * pull)."""
+    distance, gain = 3 * D0, 0.2
+    pull = ((distance - D0) / D0) / (1.0 + (distance / L_ATT) ** 2)
+    for other in (0.5, 0.25, 1.0):
+        result = turns([[0, 0, 0], [distance, 0, 0]], [[1, 0, 0], [1, 0, 0]], kind=[0, 1],
+                       other=other, speed_gain=gain)
+        np.testing.assert_allclose(result.speed_scale, [math.exp(gain * pull)], rtol=1e-12)

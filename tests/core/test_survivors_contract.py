@@ -76,3 +76,16 @@ def test_each_decision_scales_the_force_by_the_fishs_jitter_draw_of_its_own_coun
                 steering += chosen != NATURAL_SLOWDOWN
                 made[fish] += 1
     assert np.all(made >= 3) and glides >= 1 and steering >= 1
+
+
+@pytest.mark.parametrize("base_seed", [1, 2, 3])
+def test_a_fish_placed_without_a_heading_starts_at_the_yaw_of_its_own_stream(base_seed):
+    """Yaw 0 = (2u - 1) pi, u the fish's INITIAL_YAW draw of counter 0: read
+    from the first quaternion, which tells a yaw from the same yaw + 2 pi."""
+    simulation, keys = lone_fish_run(base_seed, 0.1)
+    simulation.advance(np.inf)
+    first = simulation.result().quaternion[:, 0]                      # (N, 4) w, x, y, z
+    for fish, key in enumerate(keys):
+        yaw = (2.0 * draw(key, 0, random_streams.INITIAL_YAW) - 1.0) * np.pi
+        np.testing.assert_allclose(first[fish], [np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)],
+                                   atol=1e-12)

@@ -75,3 +75,13 @@ def test_each_result_is_its_own_copy():
     first = simulation.result()
     first.food_position[0, 0] = 99.0
     assert simulation.result().food_position[0, 0] == 0.3
+
+
+def test_the_recorded_fin_angle_is_eq_18_of_the_recorded_envelope_and_phase(run):
+    trajectory, _ = run
+    max_angle = np.array([SMALL.fin_max_angle_rad, LARGE.fin_max_angle_rad])[:, None]
+    assert np.all(np.isfinite(trajectory.fin_angle))
+    assert np.ptp(trajectory.fin_angle) > 0.0
+    np.testing.assert_allclose(
+        trajectory.fin_angle,
+        max_angle * trajectory.tail_amplitude * np.sin(trajectory.fin_phase), atol=1e-15)
