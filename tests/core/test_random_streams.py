@@ -1,6 +1,7 @@
 """Counter-based per-fish random streams."""
 
 import numpy as np
+import pytest
 
 from lifefish_addon.core import random_streams
 
@@ -40,3 +41,10 @@ def test_fish_seeds_extend_without_changing_earlier_fish():
 def test_symmetric_range():
     values = random_streams.symmetric_from_uniform(np.array([0.0, 0.5, 0.75]), 2.0)
     np.testing.assert_allclose(values, [-2.0, 0.0, 1.0])
+
+
+def test_no_fish_have_no_seeds_and_a_negative_count_is_refused_by_name():
+    assert random_streams.fish_seeds(7, 0).shape == (0,)
+    assert random_streams.fish_seeds(7, 0).dtype == np.uint64
+    with pytest.raises(ValueError, match="fish count must not be negative, got -1"):
+        random_streams.fish_seeds(7, -1)

@@ -77,8 +77,8 @@ def test_each_result_is_its_own_copy():
     assert simulation.result().food_position[0, 0] == 0.3
 
 
-def test_the_recorded_fin_angle_is_eq_18_of_the_recorded_envelope_and_phase(run):
-    trajectory, _ = run
+def test_the_recorded_fin_angle_is_eq_18_of_the_recorded_envelope_and_phase():
+    trajectory = simulate([SMALL, LARGE], fish_seeds(12, 2), TANK, 0.5, 30.0)
     max_angle = np.array([SMALL.fin_max_angle_rad, LARGE.fin_max_angle_rad])[:, None]
     assert np.all(np.isfinite(trajectory.fin_angle))
     assert np.ptp(trajectory.fin_angle) > 0.0
