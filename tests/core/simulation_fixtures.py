@@ -1,8 +1,12 @@
 """The tank, fish and first-module distributions the simulation's set-up and
-checks tests share."""
+checks tests share, and their first-kick probe of the neighbours."""
 
+import math
+
+from lifefish_addon.core import analysis
 from lifefish_addon.core.parameters import FishParameters
-from lifefish_addon.core.simulation import CONTROL_INTERVAL_S
+from lifefish_addon.core.random_streams import fish_seeds
+from lifefish_addon.core.simulation import CONTROL_INTERVAL_S, simulate
 from lifefish_addon.core.tank import Tank
 
 TANK = Tank(center_m=(0.0, 0.0, 0.25), size_m=(1.2, 0.6, 0.5))
@@ -21,3 +25,18 @@ KICK_FIRST = (1.0, 0.0, 0.0, 0.0)
 GLIDE_FIRST = (0.0, 1.0, 0.0, 0.0)
 CRUISE_FIRST = (0.0, 0.0, 1.0, 0.0)
 SLOWDOWN_FIRST = (0.0, 0.0, 0.0, 1.0)
+
+
+def first_kick_yaw(fish, neighbour_position, neighbour_yaw=0.0, **options):
+    """Yaw (rad) of a fish heading +x from the origin near the end of its first
+    kick, with a neighbour that does not move at ``neighbour_position``,
+    heading ``neighbour_yaw``; ``options`` go to ``simulate``."""
+    fish = fish.replace(initial_distribution=KICK_FIRST,
+                        module_duration_s=(0.5, 0.45, 0.6, 0.3))
+    neighbour = fish.replace(force_n=0.0)
+    run = simulate([fish, neighbour], fish_seeds(1, 2), BIG_TANK, 0.45, 20,
+                   initial_position_m=[[0.0, 0.0, 0.0], neighbour_position],
+                   initial_yaw_rad=[0.0, neighbour_yaw], initial_speed_m_s=[0.0, 0.0],
+                   **options)
+    forward = analysis.heading(run)[0, -1]
+    return math.atan2(forward[1], forward[0])

@@ -299,6 +299,21 @@ def test_the_motion_at_common_times_is_the_same_at_any_frame_rate():
 
 # --- the fin between ticks ---------------------------------------------------------------
 
+def tick_samples(run, first, per_tick):
+    """The samples of the tick starting at sample ``first`` (its end included),
+    and their times from its start (s)."""
+    inside = np.arange(first, first + per_tick + 1)
+    return inside, run.time[inside] - run.time[first]
+
+
+def assert_envelope_relaxes(run, inside, h, target, time_constant_s):
+    """Fish 0's tail envelope over those samples relaxes exponentially from
+    its value at the first one towards ``target``."""
+    excess = run.tail_amplitude[0, inside[0]] - target
+    np.testing.assert_allclose(run.tail_amplitude[0, inside],
+                               target + excess * np.exp(-h / time_constant_s), rtol=1e-9)
+
+
 def test_from_rest_a_strong_kick_beats_its_tail_at_its_terminal_speed_and_raises_it():
     fish = STRAIGHT.replace(force_n=1.0)
     run = simulate([fish], [1], BIG_TANK, 0.05, 200, initial_position_m=np.zeros((1, 3)))
@@ -322,17 +337,13 @@ def test_in_a_glide_the_tail_beats_at_the_ticks_mean_speed_and_falls():
     assert gliding.size >= 5
     glide_amplitude = fish.tail_amplitude[NATURAL_SLOWDOWN]
     for first in gliding:
-        inside = np.arange(first, first + per_tick + 1)
-        h = run.time[inside] - run.time[first]
+        inside, h = tick_samples(run, first, per_tick)
         mean_speed = 0.5 * (run.speed[0, first] + run.speed[0, first + per_tick])
         np.testing.assert_allclose(
             run.fin_phase[0, inside] - run.fin_phase[0, first],
             fish.fin_phase_rate_rad_per_m * mean_speed * h, rtol=1e-9, atol=1e-12)
-        excess = run.tail_amplitude[0, first] - glide_amplitude
-        assert excess > 0.0
-        np.testing.assert_allclose(run.tail_amplitude[0, inside],
-                                   glide_amplitude + excess * np.exp(-h / fish.tail_fall_s),
-                                   rtol=1e-9)
+        assert run.tail_amplitude[0, first] > glide_amplitude
+        assert_envelope_relaxes(run, inside, h, glide_amplitude, fish.tail_fall_s)
 
 
 # --- water of any shape --------------------------------------------------------------------
@@ -367,12 +378,8 @@ def test_in_a_kicks_last_tick_the_tail_falls_towards_the_glide_and_before_it_ris
     for index in last:
         for tick, target, time_constant in ((index - 1, kick_amplitude, fish.tail_rise_s),
                                             (index, glide_amplitude, fish.tail_fall_s)):
-            inside = np.arange(starts[tick], starts[tick] + per_tick + 1)
-            h = run.time[inside] - run.time[inside[0]]
-            excess = run.tail_amplitude[0, inside[0]] - target
-            np.testing.assert_allclose(run.tail_amplitude[0, inside],
-                                       target + excess * np.exp(-h / time_constant),
-                                       rtol=1e-9)
+            inside, h = tick_samples(run, starts[tick], per_tick)
+            assert_envelope_relaxes(run, inside, h, target, time_constant)
         assert run.tail_amplitude[0, starts[index] + per_tick] < run.tail_amplitude[
             0, starts[index]]
 

@@ -18,7 +18,7 @@ from lifefish_addon.core.tank import Aquarium, Tank
 from lifefish_addon.core.water import BODY_MARGIN_BODY_LENGTHS
 
 from simulation_fixtures import (BIG_TANK, CRUISE_FIRST, FISH, GLIDE_FIRST, KICK_FIRST,
-                                 SLOWDOWN_FIRST, STRAIGHT, TANK, TICK, L)
+                                 SLOWDOWN_FIRST, STRAIGHT, TANK, TICK, L, first_kick_yaw)
 
 CUBE = Tank(center_m=(0.0, 0.0, 0.0), size_m=(2.0, 2.0, 2.0))
 
@@ -303,18 +303,6 @@ def test_a_cruise_behind_its_guide_holds_up_to_twice_its_start_speed_and_no_more
 
 
 # --- neighbours -------------------------------------------------------------------------
-
-def first_kick_yaw(fish, neighbour_position, **options):
-    """Yaw (rad) of a fish heading +x from the origin near the end of its first
-    kick, with a neighbour that does not move at ``neighbour_position``."""
-    fish = fish.replace(initial_distribution=KICK_FIRST,
-                        module_duration_s=(0.5, 0.45, 0.6, 0.3))
-    neighbour = fish.replace(force_n=0.0)
-    run = simulate([fish, neighbour], fish_seeds(1, 2), BIG_TANK, 0.45, 20,
-                   initial_position_m=[[0.0, 0.0, 0.0], neighbour_position],
-                   initial_yaw_rad=[0.0, 0.0], initial_speed_m_s=[0.0, 0.0], **options)
-    return float(yaw_of(analysis.heading(run)[0, -1]))
-
 
 def test_a_fish_of_another_kind_with_no_weight_does_not_attract():
     attracted = STRAIGHT.replace(social_attraction_rad=0.5, other_kind_weight=0.0)

@@ -17,7 +17,7 @@ from lifefish_addon.core.tank import Tank
 from lifefish_addon.core.water import BODY_MARGIN_BODY_LENGTHS
 
 from simulation_fixtures import (BIG_TANK, FISH, GLIDE_FIRST, KICK_FIRST, L, STRAIGHT,
-                                 TANK, TICK)
+                                 TANK, TICK, first_kick_yaw)
 
 
 def starts(fish, seeds, tank):
@@ -234,19 +234,6 @@ def test_food_at_the_snout_is_eaten_and_food_behind_the_head_is_not():
 
 
 # --- neighbours ------------------------------------------------------------------
-
-def first_kick_yaw(fish, neighbour_position, neighbour_yaw=0.0):
-    """Yaw (rad) of a fish heading +x from the origin near the end of its first
-    kick, with a neighbour that does not move at ``neighbour_position``."""
-    fish = fish.replace(initial_distribution=KICK_FIRST,
-                        module_duration_s=(0.5, 0.45, 0.6, 0.3))
-    neighbour = fish.replace(force_n=0.0)
-    run = simulate([fish, neighbour], fish_seeds(1, 2), BIG_TANK, 0.45, 20,
-                   initial_position_m=[[0.0, 0.0, 0.0], neighbour_position],
-                   initial_yaw_rad=[0.0, neighbour_yaw], initial_speed_m_s=[0.0, 0.0])
-    forward = analysis.heading(run)[0, -1]
-    return math.atan2(forward[1], forward[0])
-
 
 def test_attraction_turns_towards_a_neighbour_fading_over_the_attraction_range():
     # A neighbour 9 body lengths to the left, farther than the preferred
