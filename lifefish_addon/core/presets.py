@@ -106,7 +106,6 @@ class _PresetFile:
     """One parsed preset file: its valid entries and every problem found."""
 
     path: Path
-    description: str
     parent: str | None
     values: dict[str, Any]
     problems: tuple[PresetError, ...]
@@ -163,11 +162,9 @@ def load_preset_parts(name_or_path: str | os.PathLike, user_dir: Path | None = N
     for link in reversed(_chain(preset, user_dir)):
         values.update(link.values)
         controls.update(link.controls)
-    try:
-        parameters = from_dict(values)
-    except ParameterError as error:
-        raise _parameter_problem(preset.path, error) from None
-    return parameters, artist.controls_from_dict(controls)
+    # Each value was validated alone when its file was read (_check_section),
+    # and no check spans fields, so from_dict cannot refuse the merged chain.
+    return from_dict(values), artist.controls_from_dict(controls)
 
 
 def resolve_preset_values(name_or_path: str | os.PathLike,
@@ -359,8 +356,7 @@ def _check_document(document: dict[str, Any], path: Path) -> _PresetFile:
                 path, key, "unknown key" + _suggestion(key, META_KEYS)
                 + "; top-level keys are name, description and parent, "
                 "parameters go in their section"))
-    return _PresetFile(path=path, description=meta.get("description", ""),
-                       parent=meta.get("parent"), values=values,
+    return _PresetFile(path=path, parent=meta.get("parent"), values=values,
                        problems=tuple(problems), controls=controls)
 
 
