@@ -152,3 +152,10 @@ def test_normalize_rows_turns_an_empty_row_into_stay_without_a_warning():
         fixed = normalize_rows(((0, 0, 0, 0), (0, 0, 0, 0), (1, 1, 0, 0), (0, 0, 0, 0)))
     assert fixed == ((1.0, 0.0, 0.0, 0.0), (0.0, 1.0, 0.0, 0.0), (0.5, 0.5, 0.0, 0.0),
                      (0.0, 0.0, 0.0, 1.0))
+
+
+def test_normalize_rows_of_single_precision_values_works_in_double_precision():
+    """Rows handed over in float32 are scaled as their float64 copies are."""
+    single = np.array(((0.1, 0.2, 0.3, 0.3), (0.7, 0.1, 0.1, 0.3), (1, 1, 1, 0),
+                       (0.05, 0.15, 0.6, 0.1)), np.float32)
+    assert normalize_rows(single) == normalize_rows(single.astype(float))
