@@ -753,14 +753,4 @@ def _as_float_array(value: Any, name: str) -> np.ndarray:
             f"{value!r}") from None
 
 
-def normalize_rows(matrix: Any) -> tuple[tuple[float, ...], ...]:
-    """Scale each row to sum to 1; a row of zeros becomes 'stay in module'."""
-    array = np.clip(np.asarray(matrix, dtype=float), 0.0, None)
-    totals = array.sum(axis=1)
-    result = np.where(totals[:, None] > 0,
-                      array / np.where(totals > 0, totals, 1.0)[:, None],
-                      np.eye(array.shape[0]))
-    return tuple(tuple(float(x) for x in row) for row in result)
-
-
 _KIND = {spec.name: spec.metadata["kind"] for spec in parameter_fields()}

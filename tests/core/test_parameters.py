@@ -8,8 +8,7 @@ import numpy as np
 
 from lifefish_addon.core.parameters import (GROUPS, FishParameters, ParameterArrays,
                                             ParameterError, fields_in_group, from_dict,
-                                            normalize_rows, parameter_fields,
-                                            validate_transition_matrix)
+                                            parameter_fields)
 
 
 def test_defaults_are_valid():
@@ -102,10 +101,3 @@ def test_stacked_parameters_keep_every_fish_and_module():
 def test_round_trip_through_a_dict():
     fish = FishParameters().replace(force_n=0.001, body_length_m=0.04)
     assert from_dict(fish.to_dict()) == fish
-
-
-def test_normalize_rows_makes_a_matrix_stochastic():
-    fixed = normalize_rows(((2, 2, 0, 0), (0, 0, 0, 0), (1, 1, 1, 1), (0, 3, 0, 1)))
-    validate_transition_matrix(fixed)
-    assert fixed[0] == (0.5, 0.5, 0.0, 0.0)
-    assert fixed[1] == (0.0, 1.0, 0.0, 0.0)     # an empty row stays in its module

@@ -2,14 +2,13 @@
 directly, matrices checked on their own), stacking many fish, and scaling a fish."""
 
 import math
-import warnings
 
 import numpy as np
 import pytest
 
 from lifefish_addon.core.parameters import (DISTRIBUTION, MATRIX, MODULE_VECTOR, SCALAR,
                                             FishParameters, ParameterArrays, ParameterError,
-                                            _param, field_kind, normalize_rows,
+                                            _param, field_kind,
                                             parameter_fields, validate_distribution,
                                             validate_transition_matrix, vector_field_names)
 
@@ -134,28 +133,3 @@ def test_scaling_to_a_length_that_is_not_positive_is_refused(length):
     with pytest.raises(ParameterError,
                        match=r"^body_length_m: must be greater than 0 m, got "):
         fish.scaled_to_length(length)
-
-
-def test_normalize_rows_scales_rows_that_sum_to_less_than_one():
-    fixed = normalize_rows(((0.25, 0.25, 0, 0), (0, 0.5, 0, 0.3), IDENTITY_4[2],
-                            (0.1, 0.1, 0.1, 0.2)))
-    validate_transition_matrix(fixed)
-    assert fixed[0] == (0.5, 0.5, 0.0, 0.0)
-    assert fixed[1] == pytest.approx((0.0, 0.625, 0.0, 0.375))
-    assert fixed[2] == (0.0, 0.0, 1.0, 0.0)
-    assert fixed[3] == pytest.approx((0.2, 0.2, 0.2, 0.4))
-
-
-def test_normalize_rows_turns_an_empty_row_into_stay_without_a_warning():
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        fixed = normalize_rows(((0, 0, 0, 0), (0, 0, 0, 0), (1, 1, 0, 0), (0, 0, 0, 0)))
-    assert fixed == ((1.0, 0.0, 0.0, 0.0), (0.0, 1.0, 0.0, 0.0), (0.5, 0.5, 0.0, 0.0),
-                     (0.0, 0.0, 0.0, 1.0))
-
-
-def test_normalize_rows_of_single_precision_values_works_in_double_precision():
-    """Rows handed over in float32 are scaled as their float64 copies are."""
-    single = np.array(((0.1, 0.2, 0.3, 0.3), (0.7, 0.1, 0.1, 0.3), (1, 1, 1, 0),
-                       (0.05, 0.15, 0.6, 0.1)), np.float32)
-    assert normalize_rows(single) == normalize_rows(single.astype(float))
