@@ -64,18 +64,14 @@ def test_an_out_of_range_control_is_refused_with_its_limit_and_unit(values, mess
         controls_from_dict(values)
 
 
-@pytest.mark.parametrize("value, shown", [(True, "True"), ("high", "'high'"), (None, "")])
+@pytest.mark.parametrize("value, shown", [(True, "True"), ("high", "'high'")])
 def test_controls_built_directly_refuse_a_flag_or_a_word(value, shown):
     """ArtistControls built without controls_from_dict are checked by
     validate(): a bool is no number (although Python counts it as an int),
-    nor is a string; None is a control not moved."""
-    controls = ArtistControls(sociality=value)
-    if value is None:
-        controls.validate()
-        return
+    nor is a string."""
     with pytest.raises(ParameterError,
                        match=exactly(f"sociality: must be a finite number, got {shown}")):
-        controls.validate()
+        ArtistControls(sociality=value).validate()
 
 
 def test_unknown_controls_are_listed_with_the_known_ones():

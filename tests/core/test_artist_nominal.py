@@ -101,7 +101,7 @@ def test_long_kicks_between_cruises_hold_the_maximum_speed(time_constant_s, kick
 
 
 @pytest.mark.parametrize("time_scale", [1.0, 1e-3])
-def test_a_first_kick_from_rest_then_glides_without_drag_keep_its_speed(time_scale):
+def test_glides_without_drag_keep_the_speed_of_a_first_kick_from_rest(time_scale):
     """A fish at rest that kicks once (thrust F/m for the kick's duration),
     then glides and cruises in turn without drag, swims at F/m * duration
     ever after; also when its counted decisions last under a second. (The
