@@ -327,10 +327,11 @@ def _quadratic_drag(parameters: FishParameters) -> float:
 def _nominal_speeds(parameters: FishParameters, thrust: np.ndarray) -> np.ndarray:
     """Nominal mean speeds (L/s), :func:`nominal_speed`, for each kick thrust
     (m/s^2) of ``thrust`` (K,) at once; a run of one module is one segment,
-    and the mean starts with the first run after the warm-up."""
+    and the mean starts with the first run after the warm-up (or with the
+    last run, for a fish whose module stops changing within the warm-up)."""
     modules, seconds = nominal_modules(parameters)
     start = np.flatnonzero(np.r_[True, modules[1:] != modules[:-1]])
-    counted_from = int(np.searchsorted(start, NOMINAL_WARM_UP))
+    counted_from = min(int(np.searchsorted(start, NOMINAL_WARM_UP)), start.size - 1)
     linear = 1.0 / parameters.glide_time_constant_s
     quadratic = _quadratic_drag(parameters)
     count = thrust.shape[0]
@@ -354,7 +355,7 @@ def _nominal_speeds(parameters: FishParameters, thrust: np.ndarray) -> np.ndarra
         distance += end.position[0]
         speed = end.speed
     counted_s = float(run_seconds[counted_from:].sum())
-    return distance / max(counted_s, 1e-300) / parameters.body_length_m
+    return distance / counted_s / parameters.body_length_m
 
 
 def _straight_segment(speed, thrust, linear_drag, inverse_quadratic_drag):

@@ -100,6 +100,21 @@ def test_long_kicks_between_cruises_hold_the_maximum_speed(time_constant_s, kick
         parameters.max_speed_body_lengths_per_s, rel=1e-9)
 
 
+@pytest.mark.parametrize("after_the_kick", [ACCELERATION, CRUISE],
+                         ids=["kicks_forever", "cruises_forever"])
+def test_a_fish_whose_module_never_changes_again_swims_at_most_its_maximum_speed(
+        after_the_kick):
+    """A fish whose module stops changing within the warm-up (one endless
+    kick, or one long kick and then an endless cruise) is counted over its
+    last run: at its maximum speed, which a kick 16 time constants long
+    reaches (before, no run was counted and its speed came out as 1e302)."""
+    parameters = kick_then_cruise(0.5, 8.0, 1.0).replace(
+        free_transition=(only(after_the_kick),) + (only(after_the_kick),) * 3)
+    speed = artist.nominal_speed(parameters)
+    assert speed <= parameters.max_speed_body_lengths_per_s * (1 + 1e-12)
+    assert speed == pytest.approx(parameters.max_speed_body_lengths_per_s, rel=1e-3)
+
+
 @pytest.mark.parametrize("time_scale", [1.0, 1e-3])
 def test_glides_without_drag_keep_the_speed_of_a_first_kick_from_rest(time_scale):
     """A fish at rest that kicks once (thrust F/m for the kick's duration),
