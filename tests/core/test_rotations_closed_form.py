@@ -103,14 +103,13 @@ def test_errors_list_the_accepted_names():
 def float32_cases():
     rng = np.random.default_rng(11)
     q = rng.normal(size=(5, 4)).astype(np.float32)
-    q2 = rng.normal(size=(5, 4)).astype(np.float32)
     euler = rng.uniform(-3.0, 3.0, size=(5, 3)).astype(np.float32)
     axis = rng.normal(size=(5, 3)).astype(np.float32)
     angle = rng.uniform(-3.0, 3.0, size=5).astype(np.float32)
-    matrix = rot.euler_to_matrix(euler.astype(float)).astype(np.float32)
+    matrix = np.array([rz(z) @ ry(y) @ rx(x) for x, y, z in euler.astype(float)],
+                      dtype=np.float32)
     return [
-        ("multiply a", lambda x: rot.quaternion_multiply(x, q2.astype(float)), q),
-        ("multiply b", lambda x: rot.quaternion_multiply(q.astype(float), x), q2),
+        ("multiply", lambda x: rot.quaternion_multiply(x, x[::-1]), q),
         ("normalize", rot.quaternion_normalize, q),
         ("to matrix", rot.quaternion_to_matrix, q),
         ("to euler", rot.quaternion_to_euler, q),
@@ -210,6 +209,16 @@ def test_matrix_to_quaternion_of_a_batch_of_cube_rotations():
     np.testing.assert_allclose(rot.quaternion_to_matrix(q), matrices, atol=1e-15)
 
 
+def test_matrix_to_quaternion_is_accurate_near_quarter_turns():
+    """Quarter turns tilted by 1e-6 (each placement of the components
+    (1, 1, 1e-6, 0)): the combination of the largest components is used, so
+    the small one comes back to 1e-13, not to 1e-6 of its rounding."""
+    q = rot.quaternion_normalize(np.array(sorted(set(
+        itertools.permutations((1.0, 1.0, 1e-6, 0.0))))))
+    back = rot.matrix_to_quaternion(rot.quaternion_to_matrix(q))
+    np.testing.assert_allclose(back, q, atol=1e-13)
+
+
 @pytest.mark.parametrize("matrix, expected", [
     (np.diag([1.0, -1.0, -1.0]), [0.0, 1.0, 0.0, 0.0]),
     (np.diag([-1.0, 1.0, -1.0]), [0.0, 0.0, 1.0, 0.0]),
@@ -252,6 +261,20 @@ def test_to_euler_returns_the_smaller_of_the_two_solutions(order):
     q = rot.matrix_to_quaternion(matrices)
     np.testing.assert_allclose(wrapped(rot.quaternion_to_euler(q, order) - expected), 0.0,
                                atol=1e-12)
+
+
+@pytest.mark.parametrize("order", rot.EULER_ORDERS)
+def test_euler_pair_twin_is_wrapped_and_is_the_first_at_the_pole(order):
+    """The second solution (a + pi, pi - b, c + pi) lies in (-pi, pi]: a first
+    angle exactly 0 turns into +pi; at the pole the pair is one solution."""
+    matrix = rot.euler_to_matrix(euler_in_order(order, 0.0, 0.5, -0.3), order)
+    first, second = rot._euler_pair(rot._matrix_elements(matrix), order)
+    np.testing.assert_allclose(first, euler_in_order(order, 0.0, 0.5, -0.3), atol=1e-12)
+    np.testing.assert_allclose(second, euler_in_order(order, np.pi, np.pi - 0.5,
+                                                      np.pi - 0.3), atol=1e-12)
+    pole = exact_pole_matrix(order, 0.7, 1.0)
+    first, second = rot._euler_pair(rot._matrix_elements(pole), order)
+    np.testing.assert_array_equal(second, first)
 
 
 def exact_pole_matrix(order, first, sign):
@@ -324,24 +347,25 @@ def test_continuous_euler_of_a_single_sample():
 
 
 @pytest.mark.parametrize("order", rot.EULER_ORDERS)
-def test_continuous_euler_pitches_over_the_pole_on_the_middle_angle(order):
-    """Turning about the order's middle axis from below to beyond a quarter
-    turn: the middle angle follows the turn, the outer angles stay 0,
-    for a batch of shape (2, 2) of such runs."""
-    middle_axis = np.zeros(3)
-    middle_axis["XYZ".index(order[1])] = 1.0
+def test_continuous_euler_follows_a_path_over_the_pole(order):
+    """A path whose middle angle goes from below to beyond a quarter turn
+    while the outer angles drift: the result is that path itself (the first
+    solution, then its twin), for a batch of shape (2, 2) of such paths."""
+    s = np.linspace(0.0, 1.0, 13)
     starts = np.array([[1.2, 1.3], [-1.25, -1.35]])
-    turns = starts[..., None] + np.sign(starts)[..., None] * np.linspace(0.0, 0.6, 13)
-    q = rot.quaternion_from_axis_angle(middle_axis, turns)
-    euler = rot.continuous_euler(q, order)
-    expected = np.zeros(turns.shape + (3,))
-    expected[..., "XYZ".index(order[1])] = turns
-    np.testing.assert_allclose(euler, expected, atol=1e-9)
+    middle = starts[..., None] + np.sign(starts)[..., None] * 0.6 * s
+    outer_first = np.broadcast_to(1.0 + 0.2 * s, middle.shape)
+    outer_last = np.broadcast_to(0.8 - 0.1 * s, middle.shape)
+    path = np.zeros(middle.shape + (3,))
+    for letter, angle in zip(order, (outer_first, middle, outer_last)):
+        path[..., "XYZ".index(letter)] = angle
+    q = rot.matrix_to_quaternion(rot.euler_to_matrix(path, order))
+    np.testing.assert_allclose(rot.continuous_euler(q, order), path, atol=1e-9)
 
 
 def test_continuous_euler_batch_starts_each_run_on_its_smaller_solution():
     """Without a reference each run starts on its own smaller solution."""
-    runs = [(0.3, 0.2, 0.1), (2.8, 0.5, 2.8)]
+    runs = [(1.2, 0.4, 1.2), (2.8, 0.5, 2.8)]
     steps = np.linspace(0.0, 0.2, 6)
     eulers = np.array([[np.array(run) + step for step in steps] for run in runs])
     q = rot.matrix_to_quaternion(rot.euler_to_matrix(eulers))
