@@ -403,3 +403,38 @@ def test_continuous_euler_reference_shifts_by_whole_turns_only():
     expected = np.zeros((1, 5, 3))
     expected[0, :, 2] = 4 * np.pi + angles
     np.testing.assert_allclose(euler, expected, atol=1e-12)
+
+
+def path_through_the_pole(order, middle):
+    """Quaternions of (first, middle, 0) angles with the first angle drifting;
+    a middle angle of exactly pi/2 is a sample on the gimbal pole."""
+    first = 0.4 + 0.5 * np.linspace(0.0, 1.0, middle.size)
+    axes = np.eye(3)[["XYZ".index(letter) for letter in order]]
+    q = rot.quaternion_multiply(rot.quaternion_from_axis_angle(axes[1], middle),
+                                rot.quaternion_from_axis_angle(axes[0], first))
+    path = np.zeros((middle.size, 3))
+    path[:, "XYZ".index(order[0])] = first
+    path[:, "XYZ".index(order[1])] = middle
+    return q, path
+
+
+@pytest.mark.parametrize("order", rot.EULER_ORDERS)
+def test_continuous_euler_starting_on_the_pole(order):
+    """A path that starts exactly on the pole and pitches back off it stays
+    on the first solution (at the pole both are the same): the path itself,
+    with or without a reference a whole turn away."""
+    q, path = path_through_the_pole(order, np.pi / 2 - np.linspace(0.0, 0.3, 7))
+    np.testing.assert_allclose(rot.continuous_euler(q, order), path, atol=1e-9)
+    reference = path[0] + np.array([2 * np.pi, 0.0, 0.0])
+    np.testing.assert_allclose(rot.continuous_euler(q, order, reference=reference),
+                               path + np.array([2 * np.pi, 0.0, 0.0]), atol=1e-9)
+
+
+@pytest.mark.parametrize("order", rot.EULER_ORDERS)
+def test_continuous_euler_over_a_sample_on_the_pole(order):
+    """A path over the pole with one sample exactly on it: the solution changes
+    once, at the pole, and the result is the path itself."""
+    middle = np.concatenate((np.pi / 2 - np.linspace(0.3, 0.05, 6), [np.pi / 2],
+                             np.pi / 2 + np.linspace(0.05, 0.3, 6)))
+    q, path = path_through_the_pole(order, middle)
+    np.testing.assert_allclose(rot.continuous_euler(q, order), path, atol=1e-9)
