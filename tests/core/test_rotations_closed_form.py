@@ -108,7 +108,7 @@ def float32_cases():
     angle = rng.uniform(-3.0, 3.0, size=5).astype(np.float32)
     matrix = np.array([rz(z) @ ry(y) @ rx(x) for x, y, z in euler.astype(float)],
                       dtype=np.float32)
-    return [
+    cases = [
         ("multiply", lambda x: rot.quaternion_multiply(x, x[::-1]), q),
         ("normalize", rot.quaternion_normalize, q),
         ("to matrix", rot.quaternion_to_matrix, q),
@@ -120,11 +120,11 @@ def float32_cases():
         ("matrix to euler", rot.matrix_to_euler, matrix),
         ("matrix to quaternion", rot.matrix_to_quaternion, matrix),
     ]
+    return [pytest.param(function, value, id=name) for name, function, value in cases]
 
 
-@pytest.mark.parametrize("name, function, value", float32_cases(),
-                         ids=[case[0] for case in float32_cases()])
-def test_float32_input_is_computed_in_double_precision(name, function, value):
+@pytest.mark.parametrize("function, value", float32_cases())
+def test_float32_input_is_computed_in_double_precision(function, value):
     """Blender hands over float32 buffers; the core works in float64 on them."""
     result = function(value)
     assert result.dtype == np.float64
@@ -263,6 +263,12 @@ def test_to_euler_returns_the_smaller_of_the_two_solutions(order):
                                atol=1e-12)
 
 
+def exact_pole_matrix(order, first, sign):
+    """The matrix of (first, sign * pi/2, 0) with its zero entries exactly 0."""
+    matrix = rot.euler_to_matrix(euler_in_order(order, first, sign * np.pi / 2, 0.0), order)
+    return np.where(np.abs(matrix) < 1e-15, 0.0, matrix)
+
+
 @pytest.mark.parametrize("order", rot.EULER_ORDERS)
 def test_euler_pair_twin_is_wrapped_and_is_the_first_at_the_pole(order):
     """The second solution (a + pi, pi - b, c + pi) lies in (-pi, pi]: a first
@@ -275,12 +281,6 @@ def test_euler_pair_twin_is_wrapped_and_is_the_first_at_the_pole(order):
     pole = exact_pole_matrix(order, 0.7, 1.0)
     first, second = rot._euler_pair(rot._matrix_elements(pole), order)
     np.testing.assert_array_equal(second, first)
-
-
-def exact_pole_matrix(order, first, sign):
-    """The matrix of (first, sign * pi/2, 0) with its zero entries exactly 0."""
-    matrix = rot.euler_to_matrix(euler_in_order(order, first, sign * np.pi / 2, 0.0), order)
-    return np.where(np.abs(matrix) < 1e-15, 0.0, matrix)
 
 
 @pytest.mark.parametrize("order", rot.EULER_ORDERS)
