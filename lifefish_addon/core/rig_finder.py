@@ -173,8 +173,10 @@ def _longest_midline_chain(bones, by_name) -> list[str]:
     """The heaviest path (sum of bone lengths) through the midline bones,
     parent-child links taken both ways."""
     midline = {bone.name for bone in bones if _on_midline(bone.name)}
-    links: dict[str, list[str]] = {name: [] for name in midline}
-    for name in midline:
+    # Sorted, so that ties between equally heavy paths are broken the same way
+    # in every session (a set's order follows Python's per-process string hashes).
+    links: dict[str, list[str]] = {name: [] for name in sorted(midline)}
+    for name in sorted(midline):
         parent = by_name[name].parent
         if parent in midline:
             links[name].append(parent)
@@ -200,19 +202,22 @@ def _longest_midline_chain(bones, by_name) -> list[str]:
 
 def _farthest(start: str, links, by_name) -> tuple[str, list[str], set[str]]:
     """The far end of the heaviest path from ``start``, that path, and the
-    component visited."""
+    component visited; of equally heavy paths, one holding a tail."""
     best_path = [start]
     best_weight = _length(by_name[start])
-    stack = [(start, [start], best_weight)]
+    best_tail = is_tail_name(start)
+    stack = [(start, [start], best_weight, best_tail)]
     visited = {start}
     while stack:
-        name, path, weight = stack.pop()
-        if weight > best_weight + 1e-12:
-            best_path, best_weight = path, weight
+        name, path, weight, tail = stack.pop()
+        if weight > best_weight + 1e-12 or (
+                tail and not best_tail and weight >= best_weight - 1e-12):
+            best_path, best_weight, best_tail = path, weight, tail
         for other in links[name]:
             if other not in visited:
                 visited.add(other)
-                stack.append((other, path + [other], weight + _length(by_name[other])))
+                stack.append((other, path + [other], weight + _length(by_name[other]),
+                              tail or is_tail_name(other)))
     return best_path[-1], best_path, visited
 
 

@@ -2,6 +2,11 @@
 the spine, which end is the head (names, pectorals, hanging fins, the
 hierarchy), the chain's outer ends, the pectoral pair, and the warnings."""
 
+import os
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -216,3 +221,43 @@ def test_without_a_spine_the_side_fin_pair_first_by_name_is_taken():
     found = find_rig(bones)
     assert (found.pectoral_left, found.pectoral_right) == ("fin_a.L", "fin_a.R")
     assert found.spine == ()
+
+
+def three_branches(names):
+    """A midline bone 'hub' with three chains of three equal bones branching
+    off its end, one chain per name: every path through the hub is as heavy."""
+    bones = [bone("hub", None, (0, 0, 0), (0, 0.1, 0))]
+    for name, direction in zip(names, ((0, 0.1, 0), (0.1, 0, 0), (-0.1, 0, 0))):
+        bones += chain([f"{name}{k}" for k in range(3)], (0, 0.1, 0),
+                       np.array(direction), parent="hub")
+    return bones
+
+
+@pytest.mark.parametrize("names", [("c_tail", "a", "b"), ("a", "b", "w_tail"),
+                                   ("a", "w_tail", "b")])
+def test_of_equally_heavy_branches_the_spine_runs_into_the_one_named_tail(names):
+    tail = next(name for name in names if "tail" in name)
+    found = find_rig(three_branches(names))
+    assert found.caudal == (f"{tail}2",)
+    assert found.spine[-2:] == (f"{tail}0", f"{tail}1")
+
+
+PROBE = """
+import sys
+sys.path[:0] = [{root!r}, {tests!r}]
+from test_rig_finder_cues import three_branches
+from lifefish_addon.core.rig_finder import find_rig
+found = find_rig(three_branches(("a", "b", "c")))
+print(found.spine, found.caudal)
+"""
+
+
+def test_a_tie_between_branches_is_broken_the_same_way_in_every_session():
+    """Python orders a set of names by per-process string hashes; the spine of
+    a rig with equally heavy branches must not follow them."""
+    tests = Path(__file__).resolve().parent
+    code = PROBE.format(root=str(tests.parents[1]), tests=str(tests))
+    results = {subprocess.run([sys.executable, "-c", code], check=True, capture_output=True,
+                              text=True, env={**os.environ, "PYTHONHASHSEED": str(seed)}
+                              ).stdout for seed in (1, 2, 3, 4, 5)}
+    assert len(results) == 1, results
