@@ -84,3 +84,101 @@ def test_channels_fitted_together_keep_each_tolerance(seed):
     assert count_keys(fitted) == (150, sum(keys.key_count for keys in fitted))
     for keys, channel, channel_tolerance in zip(fitted, values.T, tolerance):
         assert_fits(keys, frames, channel, channel_tolerance)
+
+
+# --- one sample, two samples --------------------------------------------------------
+
+def test_one_sample_is_one_key_with_flat_handles_a_frame_either_side():
+    keys = fit_channel([7], [0.5], 0.01)
+    np.testing.assert_array_equal(keys.co, [[7.0, 0.5]])
+    np.testing.assert_array_equal(keys.handle_left, [[6.0, 0.5]])
+    np.testing.assert_array_equal(keys.handle_right, [[8.0, 0.5]])
+    for flags in (keys.kink, keys.free):
+        assert flags.dtype == bool and flags.shape == (1,) and not flags.any()
+    assert keys.handle_types().tolist() == ["ALIGNED"]
+    assert keys.max_deviation == 0.0
+    assert count_keys([keys]) == (1, 1)
+
+
+def test_two_samples_of_several_channels_take_their_own_secants():
+    fitted = fit_channels([2, 5], [[0.0, 1.0], [3.0, -2.0]], 0.01)
+    for keys, secant in zip(fitted, (1.0, -1.0)):
+        assert keys.key_count == 2
+        for handles, sign in ((keys.handle_left, -1), (keys.handle_right, 1)):
+            rise = sign * (handles[:, 1] - keys.value)
+            run = sign * (handles[:, 0] - keys.frame)
+            np.testing.assert_allclose(rise / run, secant)
+        assert not keys.kink.any()
+
+
+# --- the float32 margin ----------------------------------------------------------------
+
+def test_a_tolerance_of_twice_the_float32_margin_is_accepted():
+    """A constant channel of 1.0 has a margin of FLOAT32_MARGIN_ULPS epsilons;
+    a tolerance of twice that leaves half of it to fit, which is allowed,
+    and anything finer is refused (all these numbers are powers of two)."""
+    margin = FLOAT32_MARGIN_ULPS * FLOAT32_EPSILON
+    keys = fit_channel([0, 1, 2], [1.0, 1.0, 1.0], 2 * margin)
+    assert keys.key_count == 2
+    with pytest.raises(KeyFitError, match="channel 0: tolerance .* is too fine"):
+        fit_channel([0, 1, 2], [1.0, 1.0, 1.0], 1.99 * margin)
+
+
+def test_late_frames_of_a_fast_channel_need_a_coarser_tolerance():
+    """At frame 100,000 a float32 frame is off by up to 0.004 frames: a
+    channel moving 0.01 a frame cannot hold 0.3e-3 there, nor near frame 0
+    a channel of 0.1 (whose values alone would allow it)."""
+    frames = np.arange(99990, 100001)
+    values = 0.01 * (frames - 99990.0)
+    with pytest.raises(KeyFitError, match="too fine .* at frames up to 100000"):
+        fit_channel(frames, values, 0.3e-3)
+    keys = fit_channel(frames - 99990, values, 0.3e-3)
+    assert keys.key_count == 2
+
+
+def test_a_long_gap_between_frames_is_a_slow_slope():
+    """Across 1,000 frames a rise of 1,000 is a slope of 1 a frame, whose
+    margin is far inside 0.1."""
+    keys = fit_channel([0, 1000, 2000], [0.0, 1000.0, 2000.0], 0.1)
+    assert keys.key_count == 2
+    assert_fits(keys, [0, 1000, 2000], np.array([0.0, 1000.0, 2000.0]), 0.1)
+
+
+# --- input -------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("frames, values, tolerance, periodic, message", [
+    ([1, 2.5, 3], [0, 1, 2], 0.1, False, r"^frames: must be whole numbers \(integer frames\)$"),
+    ([1, 2, 2], [0, 1, 2], 0.1, False, r"^frames: must be strictly increasing$"),
+    (np.array([5, 3], dtype=np.uint8), [0, 1], 0.1, False,
+     r"^frames: must be strictly increasing$"),
+    ([1, 2, 3], np.zeros((3, 0)), 0.1, False, r"^values: no channel to fit$"),
+    ([1, 2], [0, 1, 2], 0.1, False, r"for 2 frames, got shape \(3,\)$"),
+    ([1, 2, 3], [[0, 0], [1, np.inf], [2, 2]], 0.1, False,
+     r"^values: channel 1 has a value that is not finite$"),
+    ([1, 2], np.zeros((2, 2)), 0.1, [[True], [True, False]],
+     r"^periodic: expected a bool or one per channel"),
+])
+def test_bad_input_is_named_exactly(frames, values, tolerance, periodic, message):
+    with pytest.raises(KeyFitError, match=message):
+        fit_channels(frames, values, tolerance, periodic)
+
+
+def test_unsigned_samples_are_values_not_wrapped_differences():
+    """A falling channel given as unsigned integers falls (its differences
+    are taken in floats)."""
+    values = np.array([9, 6, 3, 0], dtype=np.uint8)
+    keys = fit_channels([0, 1, 2, 3], values[:, None], 0.01)[0]
+    assert keys.key_count == 2
+    np.testing.assert_allclose(keys.handle_right[0], [1.0, 6.0], rtol=1e-6)
+
+
+def test_channels_are_not_periodic_by_default():
+    """A beat fitted by default keeps no more keys than one marked not periodic."""
+    rng = np.random.default_rng(5)
+    frames = np.arange(40)
+    values = beat(rng, 40, 6.3) + 0.3 * beat(rng, 40, 2.9)
+    default = fit_channels(frames, values, 0.05)[0]
+    plain = fit_channels(frames, values, 0.05, False)[0]
+    periodic = fit_channels(frames, values, 0.05, True)[0]
+    np.testing.assert_array_equal(default.frame, plain.frame)
+    assert periodic.key_count != plain.key_count
