@@ -53,11 +53,13 @@ def random_curve(rng, count=12, channels=2):
                                                                slope_right, tol)
 
 
+@pytest.mark.filterwarnings("error")
 @pytest.mark.parametrize("seed", SEEDS)
 def test_excess_of_random_segments_matches_the_dense_reference(seed):
     """Random keys and slopes, so that segments swing between samples (once,
     twice or not at all), in either direction: the excess, with and without
-    the swing between frames, is the reference's."""
+    the swing between frames, is the reference's (and numpy does not warn of
+    the cubics without real turns)."""
     rng = np.random.default_rng(seed)
     curve, (x, samples, slope_left, slope_right, tol) = random_curve(rng)
     count = x.size
@@ -90,9 +92,11 @@ def test_a_segment_turning_twice_between_flat_samples(slope):
     assert curve.deviation(np.array([True, False, True])).tolist() == [0.0]
 
 
+@pytest.mark.filterwarnings("error")
 def test_a_parabolic_segment_turning_once_between_two_samples():
     """Slopes r and -r over frames 0..3 make the parabola 3r s (1 - s); with
-    the inner samples on it, it peaks r/12 above them at frame 1.5."""
+    the inner samples on it, it peaks r/12 above them at frame 1.5 (and
+    numpy does not warn of the cubic's zero leading coefficient)."""
     r = 1.2
     x = np.arange(4.0)
     samples = np.array([[0.0, 2 * r / 3, 2 * r / 3, 0.0]])

@@ -120,13 +120,18 @@ def test_fritsch_carlson_limit(slope, secant, limited):
     assert _limited(np.array([slope]), np.array([secant]))[0] == limited
 
 
-@pytest.mark.parametrize("change_at_three, tol, kink", [
-    (0.5, 0.5, False),      # the change equals the tolerance per frame: no kink
-    (0.5, 0.25, True),
+@pytest.mark.parametrize("x, tol, kink", [
+    ([0, 1, 2, 3, 4, 5], 0.5, False),       # a change of 0.5 a frame over a frame: 0.5
+    ([0, 1, 2, 3, 4, 5], 0.25, True),
+    ([0, 1, 3, 5, 7, 9], 0.75, True),       # over two frames (the shorter side): 1.0
+    ([0, 1, 3, 5, 7, 9], 1.0, False),
 ])
-def test_a_kink_needs_a_change_larger_than_the_tolerance(change_at_three, tol, kink):
-    x = np.arange(6.0)
-    samples = np.array([[0.0, 0.0, 0.0, 0.0, change_at_three, 2 * change_at_three]])
+def test_a_kink_needs_a_change_larger_than_the_tolerance_per_frame(x, tol, kink):
+    """The slope changes by 0.5 a frame at sample 3; times the shorter of the
+    two steps beside it, that must exceed the tolerance."""
+    x = np.array(x, dtype=float)
+    secant = np.array([0.0, 0.0, 0.0, 0.5, 0.5])
+    samples = np.r_[0.0, np.cumsum(secant * np.diff(x))][None, :]
     assert _sample_slopes(x, samples, np.array([tol]))[2][0, 3] == kink
 
 

@@ -13,7 +13,8 @@ import pytest
 
 from bezier_reference import evaluate
 from lifefish_addon.core.keyfit import (
-    FLOAT32_EPSILON, FLOAT32_MARGIN_ULPS, KeyFitError, count_keys, fit_channel, fit_channels)
+    FLOAT32_EPSILON, FLOAT32_MARGIN_ULPS, GREEDY_BLOCK_FRAMES, KeyFitError, count_keys,
+    fit_channel, fit_channels)
 
 ONE_DEGREE = math.radians(1.0)
 SEEDS = (1, 2, 3)
@@ -182,3 +183,29 @@ def test_channels_are_not_periodic_by_default():
     periodic = fit_channels(frames, values, 0.05, True)[0]
     np.testing.assert_array_equal(default.frame, plain.frame)
     assert periodic.key_count != plain.key_count
+
+
+# --- cuts ------------------------------------------------------------------------------
+
+def test_a_cut_stays_a_key_where_its_segments_merged_miss():
+    """Each GREEDY_BLOCK_FRAMES-th sample is a cut the walks start from; on a
+    fast beat the segment merged across it (the same slopes at its two
+    neighbouring keys, handles at thirds) misses, so the cut stays a key."""
+    frames = np.arange(GREEDY_BLOCK_FRAMES + 70)
+    values = 0.5 * np.sin(2 * np.pi * frames / 9.7)
+    keys = fit_channel(frames, values, 0.001)
+    assert_fits(keys, frames, values, 0.001)
+    cut = np.flatnonzero(keys.frame == GREEDY_BLOCK_FRAMES)
+    assert cut.size == 1
+    before, after = cut[0] - 1, cut[0] + 1
+    slope_before = ((keys.handle_right[before, 1] - keys.value[before])
+                    / (keys.handle_right[before, 0] - keys.frame[before]))
+    slope_after = ((keys.value[after] - keys.handle_left[after, 1])
+                   / (keys.frame[after] - keys.handle_left[after, 0]))
+    merged = keys.frame[after] - keys.frame[before]
+    co = keys.co[[before, after]]
+    handle_right = co[0] + merged / 3 * np.array([1.0, slope_before])
+    handle_left = co[1] - merged / 3 * np.array([1.0, slope_after])
+    inside = frames[(frames > co[0, 0]) & (frames < co[1, 0])]
+    curve = evaluate(co, [handle_left] * 2, [handle_right] * 2, inside)
+    assert np.abs(curve - values[inside]).max() > 0.001
