@@ -127,8 +127,8 @@ def test_a_tolerance_of_twice_the_float32_margin_is_accepted():
 
 def test_late_frames_of_a_fast_channel_need_a_coarser_tolerance():
     """At frame 100,000 a float32 frame is off by up to 0.004 frames: a
-    channel moving 0.01 a frame cannot hold 0.3e-3 there, nor near frame 0
-    a channel of 0.1 (whose values alone would allow it)."""
+    channel moving 0.01 a frame cannot hold 0.3e-3 there, while the same
+    values at frames 0 to 10 can."""
     frames = np.arange(99990, 100001)
     values = 0.01 * (frames - 99990.0)
     with pytest.raises(KeyFitError, match="too fine .* at frames up to 100000"):
