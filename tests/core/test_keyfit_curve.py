@@ -76,20 +76,36 @@ def test_excess_of_random_segments_matches_the_dense_reference(seed):
     assert np.sum(with_swing > without_swing + 1e-3) > 10    # the swings count
 
 
-@pytest.mark.parametrize("slope", [1.0, -2.0])
+@pytest.mark.parametrize("slope", [1.0, -2.0, 1 / 12])
 def test_a_segment_turning_twice_between_flat_samples(slope):
     """Samples 0, 0, 0 at frames 0, 1, 2 and slope m at both ends: the curve
     2m s (1 - s)(1 - 2s) passes the middle sample and turns at
-    s = (3 -+ sqrt 3) / 6, sqrt(3)/9 |m| beyond the samples' range."""
+    s = (3 -+ sqrt 3) / 6, sqrt(3)/9 |m| beyond the samples' range. (With
+    m = 1/12 its slope's s^2 coefficient, 12 m, is exactly 1.)"""
     x = np.arange(3.0)
     flat = np.zeros((1, 3))
     slopes = np.full((1, 3), slope)
     curve = _Curve(x, flat, slopes, slopes, np.array([0.1]))
     swing = math.sqrt(3) / 9 * abs(slope)
     assert curve.excess(np.array([0]), np.array([2]))[0] == pytest.approx(swing - 0.1)
-    assert curve.excess(np.array([0]), np.array([2]), between_frames=False)[0] == -0.1
+    assert curve.excess(np.array([0]), np.array([2]), between_frames=False)[0] == pytest.approx(
+        -0.1)
     # The deviation is at the samples only: none here.
-    assert curve.deviation(np.array([True, False, True])).tolist() == [0.0]
+    assert curve.deviation(np.array([True, False, True]))[0] == pytest.approx(0.0, abs=1e-15)
+
+
+def test_a_segment_starting_flat_turns_once():
+    """Samples 0, 0, 0 at frames 0, 1, 2, slope 0 at the start and m at the
+    end: the curve 2m s^2 (s - 1) misses the middle sample by |m|/4 and
+    turns at s = 2/3, 8|m|/27 beyond the samples' range."""
+    x = np.arange(3.0)
+    for m in (1.0, -0.5):
+        slope = np.array([[0.0, 0.0, m]])
+        curve = _Curve(x, np.zeros((1, 3)), slope, slope, np.array([0.01]))
+        start, end = np.array([0]), np.array([2])
+        assert curve.excess(start, end)[0] == pytest.approx(8 * abs(m) / 27 - 0.01)
+        assert curve.excess(start, end, between_frames=False)[0] == pytest.approx(
+            abs(m) / 4 - 0.01)
 
 
 @pytest.mark.filterwarnings("error")
