@@ -108,6 +108,22 @@ def test_a_segment_starting_flat_turns_once():
             abs(m) / 4 - 0.01)
 
 
+def test_a_swing_in_a_channels_last_interval_is_against_its_last_two_samples():
+    """Falling from 1 to 0 over frames 0..3, flat at the start and rising at
+    the end (scaled slope 1.5), the curve 3.5 s^3 - 4.5 s^2 + 1 passes the
+    inner samples and dips below 0 between the last two: how far is
+    measured from their range, not the range of the two before."""
+    x = np.arange(4.0)
+    s = x / 3
+    samples = (3.5 * s**3 - 4.5 * s**2 + 1)[None, :]
+    slope = np.array([[0.0, 0.0, 0.0, 0.5]])
+    curve = _Curve(x, samples, slope, slope, np.array([0.01]))
+    excess = curve.excess(np.array([0]), np.array([3]))[0]
+    assert excess == pytest.approx(
+        reference_excess(x, samples[0], slope[0], slope[0], 0.01, 0, 3), abs=1e-6)
+    assert excess > 0.05
+
+
 @pytest.mark.filterwarnings("error")
 def test_a_parabolic_segment_turning_once_between_two_samples():
     """Slopes r and -r over frames 0..3 make the parabola 3r s (1 - s); with
