@@ -188,11 +188,11 @@ def test_channels_are_not_periodic_by_default():
 # --- cuts ------------------------------------------------------------------------------
 
 def test_a_cut_stays_a_key_where_its_segments_merged_miss():
-    """Each GREEDY_BLOCK_FRAMES-th sample is a cut the walks start from; on a
-    fast beat the segment merged across it (the same slopes at its two
+    """Each GREEDY_BLOCK_FRAMES-th sample is a cut the walks start from; on
+    this sine the segment merged across it (the same slopes at its two
     neighbouring keys, handles at thirds) misses, so the cut stays a key."""
     frames = np.arange(GREEDY_BLOCK_FRAMES + 70)
-    values = 0.5 * np.sin(2 * np.pi * frames / 9.7)
+    values = 0.3 * np.sin(2 * np.pi * frames / 60.0)
     keys = fit_channel(frames, values, 0.001)
     assert_fits(keys, frames, values, 0.001)
     cut = np.flatnonzero(keys.frame == GREEDY_BLOCK_FRAMES)
