@@ -97,9 +97,10 @@ def test_a_segment_turning_twice_between_flat_samples(slope):
 def test_a_segment_starting_flat_turns_once():
     """Samples 0, 0, 0 at frames 0, 1, 2, slope 0 at the start and m at the
     end: the curve 2m s^2 (s - 1) misses the middle sample by |m|/4 and
-    turns at s = 2/3, 8|m|/27 beyond the samples' range."""
+    turns at s = 2/3, 8|m|/27 beyond the samples' range. (With m = 1/6 its
+    slope's s^2 coefficient, 6 m, is exactly 1.)"""
     x = np.arange(3.0)
-    for m in (1.0, -0.5):
+    for m in (1.0, -0.5, 1 / 6):
         slope = np.array([[0.0, 0.0, m]])
         curve = _Curve(x, np.zeros((1, 3)), slope, slope, np.array([0.01]))
         start, end = np.array([0]), np.array([2])
