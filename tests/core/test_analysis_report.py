@@ -208,3 +208,133 @@ def test_acceleration_skewness_needs_three_values():
     assert two["acceleration"]["skewness"] is None
     three = analyze(make_trajectory(along_x([[0.0, 0.0, 0.0, 0.25 * 1.5]]), fps=2.0))
     assert three["acceleration"]["skewness"] == pytest.approx(math.sqrt(3.0))
+
+
+# --- direction -----------------------------------------------------------------
+
+def test_direction_of_a_zigzagging_fish_climbing_across_the_tank():
+    """30 s (half a minute) of a fish that swims 0.1 m along x, 0.4 m along y
+    and 0.2 m up at a constant velocity while its heading turns at 1 rad/s,
+    left and right in turn every 5 s: 5 reversals, 10 per minute."""
+    fps, samples = 2.0, 61
+    step = np.array([0.1, 0.4, 0.2]) / (samples - 1)
+    position = np.arange(samples)[None, :, None] * step
+    velocity = np.broadcast_to(step * fps, (1, samples, 3))
+    rate = np.where(np.arange(samples - 1) // 10 % 2 == 0, 1.0, -1.0)
+    yaw = np.concatenate(([0.0], np.cumsum(rate) / fps))[None, :]
+    result = analyze(make_trajectory(velocity, fps=fps, yaw_rad=yaw,
+                                     position_m=position))["direction"]
+    assert result["turn_reversals_per_min"] == pytest.approx(10.0)
+    assert result["turning_rate_rad_s"] == pytest.approx(1.0)
+    assert result["yaw_rate_rad_s"] == pytest.approx(1.0)
+    assert result["turn_threshold_rad_s"] == analysis.TURN_RATE_THRESHOLD_RAD_S
+    widths = 0.9 * np.array([0.1, 0.4, 0.2])          # 5-95 % of a straight run
+    assert [result["x_range_m"], result["y_range_m"], result["z_range_m"]] == \
+        pytest.approx(widths)
+    assert result["depth_to_horizontal_range"] == pytest.approx(0.5)   # z / y
+    assert result["vertical_speed_fraction"] == pytest.approx(
+        0.2 / np.linalg.norm([0.1, 0.4, 0.2]))
+
+
+def test_a_fish_that_only_rises_has_no_depth_to_horizontal_ratio():
+    velocity = np.zeros((1, 20, 3))
+    velocity[..., 2] = 0.05
+    result = analyze(make_trajectory(velocity))["direction"]
+    assert result["z_range_m"] > 0.0
+    assert result["depth_to_horizontal_range"] is None
+    assert result["vertical_speed_fraction"] == pytest.approx(1.0)
+
+
+def test_a_still_fish_gives_none_for_its_undefined_ratios_without_warnings():
+    """No motion, no food eaten: the ratios over speeds and ranges are None,
+    computed without dividing by zero (no numpy warning)."""
+    trajectory = make_trajectory(np.zeros((1, 20, 3)))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        result = analyze(trajectory)
+    assert result["speed"]["cv"] is None
+    assert result["direction"]["depth_to_horizontal_range"] is None
+    assert result["direction"]["vertical_speed_fraction"] is None
+    assert result["food"]["mean_time_to_eat_s"] is None
+
+
+def test_a_run_whose_clock_does_not_advance_has_no_rates_per_minute():
+    """Time stamps all equal (zero minutes): every per-minute figure is None."""
+    samples = 12
+    module = np.repeat([[0, 1, 2]], 4, axis=1)
+    trajectory = make_trajectory(
+        along_x(np.full((1, samples), 0.1)), time_s=np.zeros(samples),
+        yaw_rad=np.sin(np.arange(samples))[None, :], module=module,
+        decisions=([-1, 0], [0, 1], [0, 0]),
+        constraint_hits=np.array([2], dtype=np.int64))
+    result = analyze(trajectory)
+    assert result["seconds"] == 0.0
+    assert result["modules"]["switches_per_min"] is None
+    assert result["modules"]["decisions_per_min"] is None
+    assert result["direction"]["turn_reversals_per_min"] is None
+    assert result["tank"]["constraint_hits_per_fish_per_min"] is None
+    assert result["tank"]["constraint_hits"] == 2
+
+
+# --- modules, dwell, tank, food ------------------------------------------------
+
+def test_module_fractions_and_rates_of_half_a_minute():
+    """30 s of one fish in modules 0 then 1 (two switches); three decisions
+    after the first one (from modules 0, 2 and 1): 6 per minute."""
+    fps, samples = 2.0, 61
+    module = np.zeros((1, samples), dtype=np.int64)
+    module[0, 20:40] = 1
+    trajectory = make_trajectory(
+        along_x(np.full((1, samples), 0.1)), fps=fps, module=module,
+        decisions=([-1, 0, 2, 1], [0, 2, 1, 0], [0, 0, 1, 1]))
+    result = analyze(trajectory)["modules"]
+    assert result["names"] == list(analysis.MODULE_NAMES)
+    assert result["fraction"] == pytest.approx([41 / 61, 20 / 61, 0.0, 0.0])
+    assert result["switches_per_min"] == pytest.approx(4.0)
+    assert result["decisions_per_min"] == pytest.approx(6.0)
+
+
+def test_dwell_summary_of_ten_runs_one_to_ten_seconds():
+    result = analysis._dwell_summary(np.arange(1.0, 11.0))
+    assert set(result) == DWELL
+    assert result["count"] == 10 and result["mean_s"] == pytest.approx(5.5)
+    assert [result["p10_s"], result["median_s"], result["p90_s"]] == \
+        pytest.approx([1.9, 5.5, 9.1])
+    assert result["histogram"]["edges"] == pytest.approx(
+        np.linspace(0.0, 10.0, analysis.DWELL_BINS + 1))
+    expected = [0] * analysis.DWELL_BINS          # bins 0.5 s wide from 0 s
+    for seconds in range(1, 10):
+        expected[2 * seconds] = 1                 # a run starts its own bin
+    expected[-1] = 1                              # the longest: the last bin
+    assert list(result["histogram"]["counts"]) == expected
+
+
+def test_dwell_summary_without_runs_is_empty():
+    assert analysis._dwell_summary(np.zeros(0)) == {
+        "count": 0, "mean_s": None, "median_s": None, "p10_s": None,
+        "p90_s": None, "histogram": {"edges": [], "counts": []}}
+
+
+@pytest.mark.parametrize("dtype", [np.int64, float, np.int32])
+def test_tank_counts_wall_hits_per_fish_per_minute_as_integers(dtype):
+    """Two fish, 15 s, 3 and 1 hits: 4 hits / (2 fish * 0.25 min) = 8; the
+    counts stay integers whatever the array's type."""
+    trajectory = make_trajectory(along_x(np.full((2, 31), 0.1)), fps=2.0,
+                                 constraint_hits=np.array([3, 1], dtype=dtype))
+    result = analyze(trajectory)["tank"]
+    assert result == {"constraint_hits": 4, "constraint_hits_per_fish": [3, 1],
+                      "constraint_hits_per_fish_per_min": pytest.approx(8.0)}
+    assert json.dumps(result["constraint_hits_per_fish"]) == "[3, 1]"
+
+
+@pytest.mark.parametrize("dtype", [np.int64, float])
+def test_food_counts_what_was_eaten_and_by_whom(dtype):
+    """Four particles: two eaten by fish 0 (at 1 and 3 s), one never (NaN),
+    one by a fish not in this trajectory (-1, at 5 s: eaten, by nobody here)."""
+    trajectory = make_trajectory(
+        along_x(np.full((2, 11), 0.1)), food_position=np.zeros((4, 3)),
+        food_eaten_time=np.array([1.0, 3.0, np.nan, 5.0]),
+        food_eaten_by=np.array([0, 0, -1, -1], dtype=dtype))
+    assert analyze(trajectory)["food"] == {
+        "particles": 4, "eaten": 3, "eaten_by_fish": [2, 0],
+        "mean_time_to_eat_s": pytest.approx(3.0)}
