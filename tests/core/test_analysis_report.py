@@ -338,3 +338,127 @@ def test_food_counts_what_was_eaten_and_by_whom(dtype):
     assert analyze(trajectory)["food"] == {
         "particles": 4, "eaten": 3, "eaten_by_fish": [2, 0],
         "mean_time_to_eat_s": pytest.approx(3.0)}
+
+
+# --- spectra -------------------------------------------------------------------
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_spectra_of_a_random_walk_speed_with_a_one_hertz_beat(seed):
+    """A random-walk speed falls as 1/f^2 (its position as 1/f^4); an added
+    1 Hz oscillation is the largest excess over the fitted line. Without the
+    oscillation realism reads the same slope as analyze (the fish swims
+    level). 200 s at 10 Hz: 256-sample segments, 25.6 s."""
+    fps, samples = 10.0, 2000
+    walk = np.cumsum(np.random.default_rng(seed).normal(0.0, 0.02, (1, samples)), 1)
+    speed = 2.0 + walk - walk.min()                                      # L/s
+    plain = make_trajectory(along_x(0.25 * speed), fps=fps)
+    spectra = analyze(plain)["spectra"]
+    assert spectra["segment_s"] == pytest.approx(25.6)
+    assert spectra["band_hz"] == list(analysis.SPECTRUM_BAND_HZ)
+    assert spectra["speed_slope"] == pytest.approx(-2.0, abs=0.15)
+    assert spectra["position_slope"] == pytest.approx(-4.0, abs=0.25)
+    assert realism(plain, [0.45])["speed_slope"] == pytest.approx(spectra["speed_slope"])
+    beat = speed + 0.5 * np.sin(2.0 * np.pi * 1.0 * np.arange(samples) / fps)
+    spectra = analyze(make_trajectory(along_x(0.25 * beat), fps=fps))["spectra"]
+    assert spectra["speed_peak_hz"] == pytest.approx(1.0, abs=1.0 / 25.6)
+    assert spectra["speed_peak_excess_log10"] > 2.0
+
+
+def test_eight_samples_are_enough_for_a_spectrum_of_one_segment():
+    result = analyze(make_trajectory(along_x([0.1 + 0.01 * np.arange(8.0)]), fps=4.0))
+    assert result["spectra"]["segment_s"] == pytest.approx(2.0)       # 8 / 4 Hz
+
+
+SLOPE, INTERCEPT = -2.0, 0.3
+FREQS = np.arange(0.0, 5.01, 0.25)
+
+
+def power_law_with_bumps(bumps):
+    """10^(SLOPE log10 f + INTERCEPT), times the factor of each bump {f: x};
+    no power at 0 Hz."""
+    psd = np.zeros(FREQS.size)
+    psd[1:] = 10.0 ** (SLOPE * np.log10(FREQS[1:]) + INTERCEPT)
+    for frequency, factor in bumps.items():
+        psd[np.isclose(FREQS, frequency)] *= factor
+    return psd
+
+
+@pytest.mark.parametrize("peak_hz", [0.5, 1.25, 2.0])
+def test_spectral_peak_is_the_largest_excess_inside_the_band(peak_hz):
+    """A tenfold bump (one decade) at ``peak_hz`` in [0.5, 2] Hz, edges
+    included, wins over larger ones outside the band; a bin without power
+    is left out (no log of zero)."""
+    psd = power_law_with_bumps({peak_hz: 10.0, 0.25: 100.0, 3.0: 100.0, 1.5: 0.0})
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        peak, excess = analysis._spectral_peak(FREQS, psd, 0.5, 2.0, (SLOPE, INTERCEPT))
+    assert peak == peak_hz
+    assert excess == pytest.approx(1.0)
+
+
+def test_spectral_peak_without_a_fit_is_undefined():
+    assert analysis._spectral_peak(FREQS, power_law_with_bumps({}), 0.5, 2.0,
+                                   None) == (None, None)
+
+
+# --- tail beat, group ----------------------------------------------------------
+
+def test_a_tail_beating_at_one_rate_whatever_the_speed_has_no_stride():
+    """The fin phase grows 0.5 rad a frame at any speed: slope 0 Hz per L/s,
+    so no stride coefficient (1/slope) rather than a division by zero."""
+    fin_phase = 0.5 * np.arange(3.0)[None, :]
+    trajectory = make_trajectory(along_x([[0.1, 0.2, 0.4]]), fps=4.0,
+                                 fin_phase=fin_phase)
+    result = analyze(trajectory)["tail_beat"]
+    assert result["slope_hz_per_body_length_per_s"] == [0.0]
+    assert result["stride_coefficient_consistency_check"] == [None]
+    assert result["mean_frequency_hz"] == pytest.approx(0.5 * 4.0 / (2 * np.pi))
+
+
+def test_group_of_two_fish_drifting_apart():
+    """Fish 0 (0.1 m long) and fish 1 (0.2 m) 0.1, 0.2, 0.3 m apart: nearest
+    distances 1, 2, 3 and 0.5, 1, 1.5 L; the quantiles are sample values; the
+    histogram has 40 bins over 0-10 L."""
+    position = np.zeros((2, 3, 3))
+    position[1, :, 0] = [0.1, 0.2, 0.3]
+    trajectory = make_trajectory(np.zeros((2, 3, 3)), position_m=position,
+                                 body_length_m=[0.1, 0.2])
+    nearest = analyze(trajectory)["group"]["nearest_neighbour_body_lengths"]
+    pooled = [1.0, 2.0, 3.0, 0.5, 1.0, 1.5]
+    for quantile in ("p10", "median", "p90"):
+        assert min(abs(nearest[quantile] - value) for value in pooled) < 1e-9
+    assert nearest["p10"] <= nearest["median"] <= nearest["p90"]
+    assert nearest["beyond_search_fraction"] == 0.0
+    assert nearest["search_body_lengths"] == analysis.NEIGHBOUR_SEARCH_BODY_LENGTHS
+    assert nearest["histogram"]["edges"] == pytest.approx(
+        np.linspace(0.0, analysis.NEIGHBOUR_SEARCH_BODY_LENGTHS,
+                    analysis.NEIGHBOUR_BINS + 1))
+    counts = nearest["histogram"]["counts"]
+    assert len(counts) == analysis.NEIGHBOUR_BINS and sum(counts) == 6
+
+
+@pytest.mark.parametrize("fps, window_s, windows", [(1.0, 1.0, 5), (24.0, 24 / 24.0, 1)])
+def test_group_series_are_means_over_one_second_windows(fps, window_s, windows):
+    """Two fish side by side swimming one way: polarisation 1 in every frame.
+    At 1 Hz a window is one frame; a run shorter than a window keeps its
+    first value as its series."""
+    samples = 5
+    position = np.zeros((2, samples, 3))
+    position[1, :, 1] = 0.3
+    trajectory = make_trajectory(along_x(np.full((2, samples), 0.1)), fps=fps,
+                                 position_m=position)
+    polarisation = analyze(trajectory)["group"]["polarisation"]
+    assert polarisation["window_s"] == window_s
+    assert polarisation["series"] == pytest.approx([1.0] * windows)
+    assert polarisation["mean"] == pytest.approx(1.0)
+
+
+# --- plain data ----------------------------------------------------------------
+
+def test_plain_turns_numpy_values_into_python_ones():
+    value = analysis._plain({"yes": np.True_, "no": False, 3: np.int64(3),
+                             "x": np.float32(0.5), "inf": np.inf,
+                             "rows": np.array([[1, 2]]), "name": "a"})
+    assert value == {"yes": True, "no": False, "3": 3, "x": 0.5, "inf": None,
+                     "rows": [[1, 2]], "name": "a"}
+    assert type(value["yes"]) is bool and type(value["3"]) is int
