@@ -462,3 +462,38 @@ def test_plain_turns_numpy_values_into_python_ones():
     assert value == {"yes": True, "no": False, "3": 3, "x": 0.5, "inf": None,
                      "rows": [[1, 2]], "name": "a"}
     assert type(value["yes"]) is bool and type(value["3"]) is int
+
+
+# --- realism -------------------------------------------------------------------
+
+def test_realism_figures_of_a_turning_swimmer_that_glides_half_the_time():
+    """10 s at 20 Hz from t = 5 s: speed rising 1 to 3 L/s, heading turning
+    at 0.5 rad/s, tail beating at 1 Hz (a visible stroke every 0.5 s, the
+    last 10 of 20 in a glide module), 4 wall contacts in 1/20 s ticks
+    (6 steps of 1/120 s each) over 1/6 min: 144 steps per minute."""
+    fps, samples = 20.0, 201
+    time = np.arange(samples) / fps
+    speed = 1.0 + 0.01 * np.arange(samples)                              # L/s
+    phase = (2.0 * np.pi * 1.0 * time)[None, :]
+    module = np.zeros((1, samples), dtype=np.int64)
+    module[0, 100:] = 1                                       # natural slowdown
+    trajectory = make_trajectory(
+        along_x([0.25 * speed]), fps=fps, start_s=5.0, yaw_rad=0.5 * time[None, :],
+        fin_phase=phase, fin_angle=0.45 * np.sin(phase), module=module,
+        constraint_hits=np.array([4], dtype=np.int64))
+    figures = realism(trajectory, np.array([0.45]))
+    assert figures["median_speed"] == pytest.approx(2.0)
+    assert figures["p95_speed"] == pytest.approx(1.0 + 0.01 * 190)
+    assert figures["median_turn_rate_deg_s"] == pytest.approx(math.degrees(0.5))
+    assert figures["bursts_per_s"] == 0.0
+    assert figures["glass_contact_steps_per_min"] == pytest.approx(144.0)
+    assert figures["glide_beat_fraction"] == pytest.approx(0.5)
+    assert figures["max_beat_hz"] == pytest.approx(1.0)
+    assert figures["half_frame_rate_hz"] == 10.0
+
+
+def test_realism_without_visible_tail_beats_has_no_glide_beats():
+    """A tail held straight: no stroke, so none in a glide (0, not undefined)."""
+    trajectory = make_trajectory(along_x(np.full((1, 60), 0.2)), fps=20.0,
+                                 module=np.ones((1, 60)))
+    assert realism(trajectory, [0.45])["glide_beat_fraction"] == 0.0
