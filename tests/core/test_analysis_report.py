@@ -497,3 +497,15 @@ def test_realism_without_visible_tail_beats_has_no_glide_beats():
     trajectory = make_trajectory(along_x(np.full((1, 60), 0.2)), fps=20.0,
                                  module=np.ones((1, 60)))
     assert realism(trajectory, [0.45])["glide_beat_fraction"] == 0.0
+
+
+def test_food_times_may_be_a_plain_list_with_none_for_never_eaten():
+    """The food log in its plain (JSON) form, None where a particle was never
+    eaten, reads as NaN: not eaten."""
+    trajectory = make_trajectory(along_x(np.full((2, 11), 0.1)),
+                                 food_position=np.zeros((3, 3)),
+                                 food_eaten_time=[2.0, None, 4.0],
+                                 food_eaten_by=[1, -1, 1])
+    assert analyze(trajectory)["food"] == {
+        "particles": 3, "eaten": 2, "eaten_by_fish": [0, 2],
+        "mean_time_to_eat_s": pytest.approx(3.0)}
