@@ -247,3 +247,174 @@ def test_visible_tail_beats_reach_a_quarter_of_the_largest_angle():
     fish, sample = analysis.visible_tail_beats(traj, np.array([0.5, 1.0]))
     np.testing.assert_array_equal(fish, [0, 0, 1])
     np.testing.assert_array_equal(sample, [1, 3, 1])
+
+
+# --- the group ---------------------------------------------------------------
+
+def test_heading_is_a_unit_vector_even_from_a_drifted_quaternion():
+    traj = trajectory(np.zeros((2, 3, 3)), [[0.3, 1.0, 2.0], [-1.0, 0.0, 3.0]],
+                      pitch=np.full((2, 3), 0.4), quaternion_scale=1.001)
+    np.testing.assert_allclose(np.linalg.norm(analysis.heading(traj), axis=-1), 1.0,
+                               rtol=1e-12)
+
+
+def test_a_pitched_mill_off_centre_at_several_depths_mills_fully_but_not_its_centre_fish():
+    """Four fish circle (0.5, 0.25) at different depths, climbing at 0.4 rad:
+    the milling index is taken in the horizontal plane about the group's
+    centre, so each counts 1; a fifth fish at the centre counts 0 (no
+    warning): 4/5."""
+    centre = np.array([0.5, 0.25])
+    offset = 0.25 * np.array([[1, 0], [0, 1], [-1, 0], [0, -1], [0, 0]])
+    depth = np.array([0.25, -0.25, 0.5, -0.5, 0.0])
+    position = np.column_stack((centre + offset, depth))[:, None, :]
+    yaw = np.array([[0.5], [1.0], [-0.5], [0.0], [0.0]]) * math.pi
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        mill = analysis.milling_index(trajectory(position[:4], yaw[:4],
+                                                 pitch=np.full((4, 1), 0.4)))
+        with_centre = analysis.milling_index(trajectory(position, yaw,
+                                                        pitch=np.full((5, 1), 0.4)))
+    assert mill == pytest.approx([1.0])
+    assert with_centre == pytest.approx([0.8])
+
+
+def brute_force_neighbours(traj):
+    """Nearest-neighbour distance (L, inf beyond the search range) and overlap,
+    every pair of every frame."""
+    length = traj.body_length
+    width = analysis.body_widths_m(traj)
+    search_m = analysis.NEIGHBOUR_SEARCH_BODY_LENGTHS * length.max()
+    offset = traj.position[:, None, :, :] - traj.position[None, :, :, :]
+    distance = np.linalg.norm(offset, axis=-1)                    # (N, N, T)
+    distance[np.arange(traj.fish_count), np.arange(traj.fish_count)] = np.inf
+    nearest = distance.min(axis=1)
+    nearest = np.where(nearest < search_m, nearest, np.inf) / length[:, None]
+    touching = distance < 0.5 * (width[:, None] + width[None, :])[..., None]
+    return nearest, touching.any(axis=1)
+
+
+def spread_group(scale, axis):
+    """Four fish along ``axis`` (in L = 3 cm x scale): two overlapping, one
+    4.9 L from them, one 25 L from everyone (beyond the search); three frames,
+    the group drifting and the lone fish coming within 8 L in the last."""
+    length = 0.03 * scale
+    along = np.array([[0.0, 0.0, 0.0], [0.1, 0.15, 0.1], [5.0, 5.0, 5.0],
+                      [30.0, 30.0, 13.0]]) * length
+    position = np.zeros((4, 3, 3))
+    position[..., axis] = along
+    position[..., 2] = 0.5 * length * np.arange(3)
+    return trajectory(position, np.zeros((4, 3)), body_length_m=length,
+                      body_width_m=0.2 * length)
+
+
+@pytest.mark.parametrize("axis", [0, 1])
+@pytest.mark.parametrize("scale", [1.0, 300.0])
+def test_nearest_neighbours_and_overlaps_match_every_pair_at_any_body_size(scale, axis):
+    """In body lengths the answer does not depend on the size of the fish
+    (3 cm or 9 m), nor on the direction the group is spread in."""
+    traj = spread_group(scale, axis)
+    nearest, overlapping = analysis.neighbour_distances(traj)
+    expected_nearest, expected_overlap = brute_force_neighbours(traj)
+    np.testing.assert_allclose(nearest, expected_nearest, rtol=1e-9)
+    np.testing.assert_array_equal(overlapping, expected_overlap)
+    assert np.isinf(nearest[3, :2]).all() and overlapping[:2].all()
+
+
+def test_neighbour_frames_searched_in_chunks_give_the_same_answer(monkeypatch):
+    monkeypatch.setattr(analysis, "NEIGHBOUR_POINTS_PER_CHUNK", 8)   # 2 frames a chunk
+    rng = np.random.default_rng(4)
+    position = rng.uniform(-0.15, 0.15, size=(4, 5, 3))
+    traj = trajectory(position, np.zeros((4, 5)), body_width_m=0.01)
+    nearest, overlapping = analysis.neighbour_distances(traj)
+    expected_nearest, expected_overlap = brute_force_neighbours(traj)
+    np.testing.assert_allclose(nearest, expected_nearest, rtol=1e-9)
+    np.testing.assert_array_equal(overlapping, expected_overlap)
+
+
+def test_two_bodies_overlap_only_when_closer_than_their_half_widths():
+    """Two 1 m fish 0.5 m wide: 0.5 m apart they touch without overlapping,
+    0.25 m apart they overlap. The overlap is a mask for the distances."""
+    position = np.zeros((2, 2, 3))
+    position[1, :, 0] = [0.5, 0.25]
+    traj = trajectory(position, np.zeros((2, 2)), body_length_m=1.0, body_width_m=0.5)
+    nearest, overlapping = analysis.neighbour_distances(traj)
+    np.testing.assert_allclose(nearest, [[0.5, 0.25], [0.5, 0.25]])
+    np.testing.assert_array_equal(nearest[overlapping], [0.25, 0.25])
+
+
+def test_a_lone_fish_has_no_neighbour_and_no_overlap():
+    nearest, overlapping = analysis.neighbour_distances(
+        trajectory(np.zeros((1, 3, 3)), np.zeros((1, 3))))
+    assert np.isinf(nearest).all() and nearest[overlapping].size == 0
+
+
+def test_float32_positions_give_the_float64_neighbours():
+    single, double = stored_as_float32(spread_group(1.0, 0).position)
+    results = [analysis.neighbour_distances(trajectory(p, np.zeros((4, 3)),
+                                                       body_width_m=0.006))
+               for p in (single, double)]
+    np.testing.assert_array_equal(results[0][0], results[1][0])
+    np.testing.assert_array_equal(results[0][1], results[1][1])
+
+
+def test_body_widths_are_double_precision_metres():
+    """Recorded widths as they are; without them the default width ratio of
+    each length, both as float64 whatever the file stored."""
+    traj = trajectory(np.zeros((2, 3, 3)), np.zeros((2, 3)))
+    traj.body_length = np.array([0.03, 0.07], dtype=np.float32)
+    ratio = FishParameters().body_width_body_lengths
+    derived = analysis.body_widths_m(traj)
+    assert derived.dtype == np.float64
+    np.testing.assert_array_equal(derived, ratio * traj.body_length.astype(np.float64))
+    traj.body_width = np.array([0.004, 0.01], dtype=np.float32)
+    recorded = analysis.body_widths_m(traj)
+    assert recorded.dtype == np.float64
+    np.testing.assert_array_equal(recorded, traj.body_width)
+
+
+# --- the module sequence and the direction -----------------------------------
+
+def test_module_runs_include_the_cut_first_and_last_runs():
+    runs = analysis.module_runs(np.array([[2, 2, 0, 0, 0], [1, 1, 1, 1, 1]]))
+    np.testing.assert_array_equal(runs[0][0], [2, 0])
+    np.testing.assert_array_equal(runs[0][1], [2, 3])
+    np.testing.assert_array_equal(runs[1][0], [1])
+    np.testing.assert_array_equal(runs[1][1], [5])
+
+
+def test_no_fish_have_no_dwell_times():
+    traj = trajectory(np.zeros((0, 5, 3)), np.zeros((0, 5)))
+    dwell = analysis.dwell_times_s(traj)
+    assert len(dwell) == 4 and all(times.shape == (0,) for times in dwell)
+
+
+def test_transition_counts_read_a_decision_log_stored_as_floats():
+    """Integer counts per (mode, before, chosen), first decisions (-1) skipped."""
+    counts = analysis.transition_counts(np.array([-1.0, 0.0, 1.0, 1.0]),
+                                        np.array([0.0, 1.0, 1.0, 3.0]),
+                                        np.array([0.0, 0.0, 1.0, 1.0]))
+    assert counts.dtype.kind == "i" and counts.sum() == 3
+    assert counts[0, 0, 1] == counts[1, 1, 1] == counts[1, 1, 3] == 1
+
+
+def test_transition_rows_without_decisions_are_nan_without_a_warning():
+    counts = np.zeros((2, 4, 4), dtype=np.int64)
+    counts[0, 2, 1] = 3
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        matrices = analysis.transition_matrices(counts)
+    np.testing.assert_array_equal(matrices[0, 2], [0.0, 1.0, 0.0, 0.0])
+    assert np.isnan(matrices[0, 0]).all() and np.isnan(matrices[1]).all()
+
+
+def test_turn_reversals_count_only_turns_faster_than_the_threshold():
+    """At exactly 0.3 rad/s a fish swims straight: + - + of 0.5, -0.5, 0.4."""
+    rate = np.array([[0.3, -0.3, 0.5, -0.5, -0.3, 0.4], [0.5, 0.6, 0.0, 0.0, 0.0, 0.0]])
+    reversals = analysis.turn_reversals(rate)
+    assert reversals.dtype.kind == "i"
+    np.testing.assert_array_equal(reversals, [2, 0])
+
+
+def test_range_width_is_each_fish_s_5_to_95_percentile_width():
+    values = np.stack([np.arange(101.0), 2.0 * np.arange(101.0)])
+    np.testing.assert_allclose(analysis.range_width_m(values), [90.0, 180.0])
