@@ -209,7 +209,7 @@ def test_peak_prominences_of_small_signals(values, peaks, prominences):
 @pytest.mark.parametrize("reverse", [False, True])
 def test_nearest_higher_sample_of_every_sample(reverse):
     """The nearest strictly higher sample before (after, reversed) each one, or -1."""
-    values = np.array([3.0, 1.0, 2.0, 2.0, 5.0, 0.0, 2.0, 1.0, 4.0, 4.0, 6.0])
+    values = np.array([3.0, 1.0, 2.0, 2.0, 5.0, 0.0, 2.0, 1.0, 4.0, 4.0, 4.5])
     every = np.arange(values.size)
     expected = []
     for index in every:
@@ -349,10 +349,11 @@ def test_a_lone_fish_has_no_neighbour_and_no_overlap():
 
 
 def test_float32_positions_give_the_float64_neighbours():
-    single, double = stored_as_float32(spread_group(1.0, 0).position)
-    results = [analysis.neighbour_distances(trajectory(p, np.zeros((4, 3)),
-                                                       body_width_m=0.006))
-               for p in (single, double)]
+    results = []
+    for position in stored_as_float32(spread_group(1.0, 0).position):
+        traj = trajectory(np.zeros((4, 3, 3)), np.zeros((4, 3)), body_width_m=0.006)
+        traj.position = position
+        results.append(analysis.neighbour_distances(traj))
     np.testing.assert_array_equal(results[0][0], results[1][0])
     np.testing.assert_array_equal(results[0][1], results[1][1])
 
