@@ -3,7 +3,6 @@ a fish behind its guide swims, how a guide's weight blends its aim, and what
 the run-up keeps when it puts the fish back (lifefish_addon/core/simulation.py)."""
 
 import dataclasses
-import math
 
 import numpy as np
 import pytest
