@@ -6,11 +6,13 @@ the armature's space), so the finder runs and is tested without Blender.
 - Names are read without the usual prefixes (``DEF-``, ``ORG-``, ``MCH-``)
   and case. A bone is on a side when a part of its name is ``L``/``R`` or
   ``left``/``right`` (``fin.L``, ``fin_R``, ``side_fin.L.001``).
-- The spine is the longest chain (by bone length; one holding a tail
-  first) of bones on the body's midline, of at least two bones besides
-  the caudal fin: no side, not named as a fin (a ``tail`` or ``caudal`` bone
-  belongs to it), not an eye, jaw or control bone. A branching chain (the
-  Rigify shark roots its spine mid-body) is followed end to end.
+- The spine is the longest chain (by bone length) of bones on the body's
+  midline, of at least two bones besides the caudal fin: no side, not named
+  as a fin (a ``tail`` or ``caudal`` bone belongs to it), not an eye, jaw or
+  control bone. Of chains not joined to each other, one holding a tail
+  comes first. A branching chain (the Rigify shark roots its spine
+  mid-body) is followed end to end along its longest path; of equally long
+  paths, one holding a tail (ties are broken the same way in every session).
 - Its head end is, first, the end nearer a bone named head, neck or skull
   or away from one named tail or caudal; then the end nearer the pectoral
   fins; then the end away from fins hanging off the other; then the end

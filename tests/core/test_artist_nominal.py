@@ -100,19 +100,37 @@ def test_long_kicks_between_cruises_hold_the_maximum_speed(time_constant_s, kick
         parameters.max_speed_body_lengths_per_s, rel=1e-9)
 
 
-@pytest.mark.parametrize("after_the_kick", [ACCELERATION, CRUISE],
-                         ids=["kicks_forever", "cruises_forever"])
-def test_a_fish_whose_module_never_changes_again_swims_at_most_its_maximum_speed(
-        after_the_kick):
-    """A fish whose module stops changing within the warm-up (one endless
-    kick, or one long kick and then an endless cruise) is counted over its
-    last run: at its maximum speed, which a kick 16 time constants long
-    reaches (before, no run was counted and its speed came out as 1e302)."""
+def test_a_fish_that_kicks_for_ever_swims_just_under_its_maximum_speed():
+    """One endless kick from rest, 240 kicks of 8 s, is one run, counted
+    whole (before, no run was counted and its speed came out as 1e302): it
+    reaches the maximum speed within a few time constants and holds it."""
     parameters = kick_then_cruise(0.5, 8.0, 1.0).replace(
-        free_transition=(only(after_the_kick),) + (only(after_the_kick),) * 3)
+        free_transition=(only(ACCELERATION),) * 4)
     speed = artist.nominal_speed(parameters)
-    assert speed <= parameters.max_speed_body_lengths_per_s * (1 + 1e-12)
+    assert speed <= parameters.max_speed_body_lengths_per_s
     assert speed == pytest.approx(parameters.max_speed_body_lengths_per_s, rel=1e-3)
+
+
+def test_a_fish_that_cruises_for_ever_after_one_kick_is_counted_over_the_cruise():
+    """One kick of 16 time constants, then cruise for ever: its module stops
+    changing within the warm-up, so its last run, the cruise at the kick's
+    final speed (the maximum), is what is counted, not the kick from rest."""
+    parameters = kick_then_cruise(0.5, 8.0, 1.0).replace(
+        free_transition=(only(CRUISE),) * 4)
+    assert artist.nominal_speed(parameters) == pytest.approx(
+        parameters.max_speed_body_lengths_per_s, rel=1e-9)
+
+
+def test_a_natural_glide_slows_with_the_natural_drag():
+    """One long kick to the maximum speed v, then natural slowdown for ever
+    with linear drag only: the glide is counted, v tau (1 - exp(-T / tau)) / T
+    over its T = 239 glides of 1 s (eq. 8 with B = 1)."""
+    parameters = kick_then_cruise(0.5, 8.0, 1.0).replace(
+        drag_coefficient=0.0, free_transition=(only(NATURAL_SLOWDOWN),) * 4)
+    glide_s = (artist.NOMINAL_DECISIONS - 1) * 1.0
+    expected = (parameters.max_speed_body_lengths_per_s * 0.5
+                * (1 - np.exp(-glide_s / 0.5)) / glide_s)
+    assert artist.nominal_speed(parameters) == pytest.approx(expected, rel=1e-6)
 
 
 @pytest.mark.parametrize("time_scale", [1.0, 1e-3])

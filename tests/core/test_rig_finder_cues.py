@@ -223,23 +223,49 @@ def test_without_a_spine_the_side_fin_pair_first_by_name_is_taken():
     assert found.spine == ()
 
 
-def three_branches(names):
-    """A midline bone 'hub' with three chains of three equal bones branching
-    off its end, one chain per name: every path through the hub is as heavy."""
+def three_branches(names, lengths=(3, 3, 3)):
+    """A midline bone 'hub' with three chains of 0.1-m bones branching off its
+    end, one chain per name, of so many bones: with equal lengths every path
+    through the hub is as heavy."""
     bones = [bone("hub", None, (0, 0, 0), (0, 0.1, 0))]
-    for name, direction in zip(names, ((0, 0.1, 0), (0.1, 0, 0), (-0.1, 0, 0))):
-        bones += chain([f"{name}{k}" for k in range(3)], (0, 0.1, 0),
+    for name, count, direction in zip(names, lengths,
+                                      ((0, 0.1, 0), (0.1, 0, 0), (-0.1, 0, 0))):
+        bones += chain([f"{name}{k}" for k in range(count)], (0, 0.1, 0),
                        np.array(direction), parent="hub")
     return bones
 
 
 @pytest.mark.parametrize("names", [("c_tail", "a", "b"), ("a", "b", "w_tail"),
-                                   ("a", "w_tail", "b")])
+                                   ("a", "w_tail", "b"), ("m", "z", "c_tail")])
 def test_of_equally_heavy_branches_the_spine_runs_into_the_one_named_tail(names):
     tail = next(name for name in names if "tail" in name)
     found = find_rig(three_branches(names))
     assert found.caudal == (f"{tail}2",)
     assert found.spine[-2:] == (f"{tail}0", f"{tail}1")
+
+
+@pytest.mark.parametrize("names, lengths, body", [
+    (("m", "z", "c_tail"), (2, 3, 3), "z"),
+    (("z", "a", "w_tail"), (3, 2, 3), "z"),
+    (("b", "a", "tail"), (3, 2, 3), "b")])
+def test_the_spine_is_the_longest_path_through_the_tail_branch(names, lengths, body):
+    """Of the paths holding the tail, the longest: the spine runs from the
+    longer untailed branch through the hub into the tail, not into the
+    shorter branch found on the way."""
+    tail = names[2]
+    found = find_rig(three_branches(names, lengths))
+    count = lengths[names.index(body)]
+    assert found.spine == (tuple(f"{body}{k}" for k in reversed(range(count)))
+                           + ("hub", f"{tail}0", f"{tail}1"))
+    assert found.caudal == (f"{tail}2",)
+
+
+def test_a_short_branch_named_tail_does_not_cut_a_longer_body_short():
+    """Within one branching chain length comes first: a one-bone 'c_tail' off
+    the hub loses to the path through the two three-bone branches."""
+    found = find_rig(three_branches(("a", "m", "c_tail"), (3, 3, 1)))
+    assert "c_tail0" not in found.spine + found.caudal
+    assert len(found.spine) + len(found.caudal) == 7
 
 
 PROBE = """
