@@ -16,12 +16,7 @@ from lifefish_addon.core.parameters import FishParameters, parameter_fields
 from lifefish_addon.core.presets import (PresetError, list_presets, load_preset,
                                          preset_to_toml, save_user_preset,
                                          validate_preset_file)
-
-
-def write(path: Path, text: str) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(text, encoding="utf-8")
-    return path
+from test_presets import write
 
 
 def comment(metadata) -> str:

@@ -11,12 +11,7 @@ from lifefish_addon.core import artist, presets
 from lifefish_addon.core.parameters import GROUPS, FishParameters, fields_in_group
 from lifefish_addon.core.presets import (PresetError, load_preset, save_user_preset,
                                          validate_preset_file)
-
-
-def write(path: Path, text: str) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(text, encoding="utf-8")
-    return path
+from test_presets import write
 
 
 def only_problem(path: Path) -> str:
